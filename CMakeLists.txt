@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.22)
+project(cutcell VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+# -O2, not CMake's default -O3: GCC 12.2's -O3 vectorizer was seen here to skip the float rounding
+# of the last elements of a loop over coordinates (test StlReader.AsciiAndBinary... caught it).
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(CGAL 5.5 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GMP REQUIRED IMPORTED_TARGET gmp gmpxx)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+# CGAL's own precondition checks stay on in Debug; in Release they cost a lot in the union/validation.
+set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
+
+# --- the parts that need CGAL: readers of OFF/OBJ/PLY and the intersection checks -------------------
+# Kept in their own object library so that only these translation units pay for CGAL's headers
+# (precompiled once); they are linked into the one cutcell library below.
+add_library(cutcell_cgal OBJECT
+  src/io/cgal_reader.cpp
+  src/geometry/intersections.cpp
+)
+target_include_directories(cutcell_cgal PRIVATE include src)
+target_link_libraries(cutcell_cgal PRIVATE CGAL::CGAL)
+target_precompile_headers(cutcell_cgal PRIVATE src/geometry/cgal_pch.hpp)
+
+# --- the library: every stage, no CGAL headers outside the files above -----------------------------
+add_library(cutcell_lib STATIC
+  src/io/stl_reader.cpp
+  src/io/weld.cpp
+  src/io/atomic_file.cpp
+  src/io/writers.cpp
+  src/geometry/predicates.cpp
+  src/geometry/topology.cpp
+  src/mesh/grid.cpp
+  src/mesh/crossings.cpp
+  src/mesh/candidates.cpp
+  src/mesh/clip.cpp
+  src/mesh/fractions.cpp
+  src/mesher.cpp
+  $<TARGET_OBJECTS:cutcell_cgal>
+)
+target_include_directories(cutcell_lib PUBLIC include PRIVATE src)
+target_link_libraries(cutcell_lib PUBLIC PkgConfig::GMP CGAL::CGAL)
+
+add_executable(cutcell src/cli/main.cpp src/cli/mesh_command.cpp)
+target_include_directories(cutcell PRIVATE src)
+target_link_libraries(cutcell PRIVATE cutcell_lib Boost::program_options)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(test)
+endif()

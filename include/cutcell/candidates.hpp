@@ -1,0 +1,24 @@
+#pragma once
+// 2D scan conversion (the paper's "Two-dimensional scan conversion" and "Additional works"):
+// each triangle's section segment on every grid plane it crosses is scan-converted in that
+// plane, conservatively (every cell the segment may touch, with a margin, so none is missed;
+// Bresenham alone misses cells), and the cells holding the triangle's corners are added (the
+// sharp-vertex case). The exact clip then drops the candidates the triangle does not reach.
+#include <cutcell/grid.hpp>
+#include <cutcell/io.hpp>
+
+#include <vector>
+
+namespace cutcell::mesh {
+
+struct CellTriangle {
+  CellId cell;
+  std::uint32_t triangle;
+  bool operator<(const CellTriangle& o) const { return cell != o.cell ? cell < o.cell : triangle < o.triangle; }
+  bool operator==(const CellTriangle& o) const = default;
+};
+
+// Sorted by cell, then triangle, without repeats.
+std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh);
+
+}  // namespace cutcell::mesh

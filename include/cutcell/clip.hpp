@@ -1,0 +1,54 @@
+#pragma once
+// Exact clipping of one triangle by one cell box (Sutherland-Hodgman). Every vertex of the result
+// remembers how it was made (a triangle corner, an edge cut by one plane, the triangle cut by two
+// planes), so which side of a plane it lies on is decided by an exact predicate on input
+// coordinates, never on rounded constructed points. Coordinates are constructed from the input
+// in a canonical way, so a point shared by neighbouring cells gets bit-identical coordinates.
+#include <cutcell/grid.hpp>
+#include <cutcell/io.hpp>
+
+#include <vector>
+
+namespace cutcell::mesh {
+
+// The line a polygon edge lies on: a triangle edge (corners e, e+1) or a grid plane.
+struct EdgeSupport {
+  std::int8_t plane_axis = -1;  // -1: triangle edge `index`; else the plane axis
+  std::int8_t index = 0;        // triangle edge 0..2
+  double value = 0;             // plane coordinate when plane_axis >= 0
+};
+
+struct ClipVertex {
+  enum Kind : std::uint8_t { kCorner, kEdge, kLine };
+  Vec3 p{};
+  Kind kind = kCorner;
+  std::int8_t index = 0;          // corner or triangle edge
+  std::int8_t axis1 = 0, axis2 = 0;  // plane axes (kEdge: axis1; kLine: axis1 < axis2)
+  double value1 = 0, value2 = 0;
+};
+
+struct ClippedPolygon {
+  std::vector<ClipVertex> vertices;
+  std::vector<EdgeSupport> supports;  // supports[i]: the edge from vertex i to vertex i+1
+};
+
+// A triangle of a mesh with its corners, ready for clipping.
+struct TriangleView {
+  std::array<const Vec3*, 3> corner;
+  std::array<std::uint32_t, 3> vertex_id;
+  static TriangleView of(const TriangleMesh& mesh, std::uint32_t t) {
+    const Tri& tri = mesh.triangles[t];
+    return {{&mesh.vertices[tri[0]], &mesh.vertices[tri[1]], &mesh.vertices[tri[2]]}, {tri[0], tri[1], tri[2]}};
+  }
+};
+
+// Constructions shared by clipping and the line walk (one function, so one value per point).
+Vec3 edge_point(const TriangleView& t, int edge, int a, double A);
+double line_point_coordinate(const TriangleView& t, int a, double A, int b, double B);
+
+// Clips the triangle by the half-open cell (i,j,k) of the perturbed grid. `scratch` is reused
+// between calls. Returns false when the triangle has no part in the cell.
+bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::array<std::int64_t, 3>& cell,
+                           ClippedPolygon& out, ClippedPolygon& scratch);
+
+}  // namespace cutcell::mesh

@@ -1,0 +1,48 @@
+#pragma once
+// Cut cells of one body: clipping of the candidate cells (body faces) and the fractions by
+// dimension, edges -> faces -> cells, so that a face shared by two cells has one value
+// (DESIGN.md "Fractions by dimension"), with the wall rule for surfaces lying on grid planes.
+#include <cutcell/crossings.hpp>
+#include <cutcell/grid.hpp>
+#include <cutcell/io.hpp>
+
+#include <vector>
+
+namespace cutcell::mesh {
+
+// A triangle clipped by a cell box: convex, oriented like its triangle (outward).
+struct BodyFace {
+  CellId cell;
+  std::uint32_t triangle;     // index in the body's mesh
+  std::uint32_t facet;        // 1-based facet number in the source file
+  std::uint64_t first_point;  // into BodyCells::points
+  std::uint32_t point_count;
+  Vec3 vector_area;           // sum over the polygon of p x q / 2
+};
+
+struct CutCell {
+  CellId cell;
+  double vf = 0;                  // volume fraction
+  std::array<double, 6> af{};     // face area fractions x-, x+, y-, y+, z-, z+
+  double closure = 0;             // |sum_f A_f n_f + sum_bf S_bf| / h^2, zero up to round-off
+  std::uint64_t first_face = 0;   // into BodyCells::faces
+  std::uint32_t face_count = 0;
+  // False when the cell holds only walls (body faces lying in its own faces) or slivers of zero
+  // area: then it is a plain full or empty cell (vf snapped to 1 or 0).
+  bool cut = true;
+};
+
+struct BodyCells {
+  int body = 0;
+  std::vector<CutCell> cells;   // sorted by cell id
+  std::vector<BodyFace> faces;  // grouped by cell, in cell order
+  std::vector<Vec3> points;
+  std::uint64_t candidates = 0;  // cell-triangle pairs the scan conversion proposed
+};
+
+BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings);
+
+// Face area fraction of a face of a cell that is not a cut cell: the plain voxel value.
+inline double voxel_face_fraction(bool inside_here, bool inside_there) { return inside_here && inside_there ? 1.0 : 0.0; }
+
+}  // namespace cutcell::mesh

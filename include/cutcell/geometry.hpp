@@ -1,0 +1,31 @@
+#pragma once
+// Validation of the input bodies before meshing: closed, manifold, consistently oriented,
+// outward, free of self-intersections, and (until the union step exists) disjoint from each other.
+#include <cutcell/io.hpp>
+
+#include <vector>
+
+namespace cutcell::geometry {
+
+struct BodyCheck {
+  double volume = 0;       // enclosed volume after any flip
+  double area = 0;         // surface area
+  bool flipped = false;    // the body was oriented inward and has been flipped
+  std::size_t shells = 0;  // connected components of the surface
+};
+
+// Volume enclosed by a closed, oriented mesh (divergence theorem in a local frame, so large
+// coordinate offsets do not cost digits).
+double enclosed_volume(const TriangleMesh& mesh);
+double surface_area(const TriangleMesh& mesh);
+
+// Topology: every edge shared by exactly two triangles that traverse it in opposite directions.
+// Throws Error(BadInput) naming the file, facet and edge; flips an inward body with a warning.
+BodyCheck check_topology(Body& body, const WarningSink& warn);
+
+// Self-intersections (CGAL): throws Error(Geometry) naming the first two intersecting facets.
+void check_self_intersections(const Body& body);
+// Surfaces or volumes of different bodies that meet (CGAL): throws Error(Geometry) naming them.
+void check_bodies_disjoint(const std::vector<Body>& bodies);
+
+}  // namespace cutcell::geometry

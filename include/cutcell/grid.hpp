@@ -1,0 +1,44 @@
+#pragma once
+// The uniform Cartesian grid: origin, spacing, dims and the plane tables every stage reads.
+#include <cutcell/notation.hpp>
+
+#include <optional>
+#include <vector>
+
+namespace cutcell {
+
+struct Grid {
+  Vec3 origin{};
+  Vec3 spacing{};
+  std::array<std::int64_t, 3> dims{};
+  // plane[a][i] = origin[a] + i*spacing[a], i = 0..dims[a]; computed once so that every stage
+  // agrees on where a plane is.
+  std::array<std::vector<double>, 3> plane;
+
+  std::int64_t cell_count() const { return dims[0] * dims[1] * dims[2]; }
+  CellId cell_id(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + dims[0] * (j + dims[1] * k); }
+  std::array<std::int64_t, 3> cell_index(CellId id) const {
+    return {id % dims[0], (id / dims[0]) % dims[1], id / (dims[0] * dims[1])};
+  }
+  double cell_volume() const { return spacing[0] * spacing[1] * spacing[2]; }
+  // Largest i with plane[a][i] <= x (the perturbation puts a point on a plane on its + side);
+  // -1 below the grid, dims[a] at or above its last plane.
+  std::int64_t cell_of(int a, double x) const;
+  // Node lines along axis d are indexed by their nodes on the other two axes d+1, d+2.
+  std::int64_t line_count(int d) const { return (dims[next_axis(d)] + 1) * (dims[next_axis(next_axis(d))] + 1); }
+  std::int64_t line_id(int d, std::int64_t n1, std::int64_t n2) const { return n1 + (dims[next_axis(d)] + 1) * n2; }
+};
+
+struct GridRequest {
+  std::optional<std::int64_t> cells;  // --cells N: cubic cells, about N of them
+  std::optional<double> dx;           // --dx H: cubic cells of size H
+  std::optional<Vec3> origin;         // --origin X,Y,Z (with --dx)
+  std::optional<std::array<std::int64_t, 3>> dims;  // --dims NX,NY,NZ (with --dx)
+};
+
+// Builds the grid around the model's bounding box [lo, hi] as DESIGN.md says: with --cells the box
+// is padded by at least one cell on every side; an explicit grid must contain the model.
+Grid make_grid(const GridRequest& request, const Vec3& lo, const Vec3& hi);
+Grid grid_from(const Vec3& origin, const Vec3& spacing, const std::array<std::int64_t, 3>& dims);
+
+}  // namespace cutcell

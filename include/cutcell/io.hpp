@@ -1,0 +1,50 @@
+#pragma once
+// Reading models: STL (our own reader, binary and ASCII) and OFF/OBJ/PLY (through CGAL), welded
+// into indexed triangle meshes, one Body per input file (or per `solid` block of an ASCII STL).
+#include <cutcell/notation.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace cutcell {
+
+// A triangle soup as read: three corners per facet, facets numbered from 1 in file order.
+struct TriangleSoup {
+  std::string source;        // file name, for messages
+  std::string name;          // solid name (ASCII STL) or empty
+  std::vector<Vec3> corners; // 3 per facet
+};
+
+// A welded mesh: vertices unique by exact coordinate equality (-0.0 == 0.0).
+struct TriangleMesh {
+  std::vector<Vec3> vertices;
+  std::vector<Tri> triangles;
+  std::vector<std::uint32_t> facet;  // 1-based facet number in the source file of each triangle
+};
+
+struct Body {
+  int id = 0;  // 1-based, in input order
+  std::string source;
+  TriangleMesh mesh;
+};
+
+using WarningSink = std::function<void(const std::string&)>;
+
+namespace io {
+
+// Reads a binary or ASCII STL (decided by content, see stl_reader.cpp); one soup per solid block.
+std::vector<TriangleSoup> read_stl(const std::string& path, const WarningSink& warn);
+// Parses STL bytes already in memory (used by read_stl and the tests).
+std::vector<TriangleSoup> parse_stl(const std::string& bytes, const std::string& source,
+                                    const WarningSink& warn);
+// Reads OFF, OBJ or PLY through CGAL; polygons with more than three corners are fanned.
+TriangleSoup read_polygon_file(const std::string& path);
+// Any supported format, by extension (.stl, .off, .obj, .ply; case-insensitive).
+std::vector<TriangleSoup> read_model(const std::string& path, const WarningSink& warn);
+
+// Welds corners by exact equality; facets that collapse (two equal corners) are dropped with a warning.
+TriangleMesh weld(const TriangleSoup& soup, const WarningSink& warn);
+
+}  // namespace io
+}  // namespace cutcell

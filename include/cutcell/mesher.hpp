@@ -1,0 +1,57 @@
+#pragma once
+// The pre-processor as one call: read -> validate -> grid -> crossings -> scan -> clip ->
+// fractions -> classify. Writing the files is separate (writers.hpp) so tests can check results
+// in memory and a failed run never touches the output folder.
+#include <cutcell/fractions.hpp>
+#include <cutcell/geometry.hpp>
+#include <cutcell/grid.hpp>
+#include <cutcell/io.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace cutcell {
+
+struct MeshOptions {
+  std::vector<std::string> inputs;
+  GridRequest grid;
+  int threads = 0;  // accepted; the stages run on one thread for now
+};
+
+struct Reporter {
+  std::function<void(const std::string&)> warning;   // always shown
+  std::function<void(const std::string&)> progress;  // stage names, silenced by -q
+};
+
+enum class CellType : std::uint8_t { Outer = 0, Cut = 1, Inner = 2 };
+
+struct StageTime {
+  std::string stage;
+  double seconds;
+};
+
+struct MeshResult {
+  Grid grid;
+  std::vector<Body> bodies;
+  std::vector<geometry::BodyCheck> checks;
+  std::vector<mesh::BodyCells> cells;  // per body, cut-cell records sorted by cell
+  std::vector<CellType> type;          // per cell
+  std::vector<std::uint16_t> body;     // per cell: body id (0 outside)
+  std::int64_t cut = 0, inner = 0, outer = 0;
+  std::uint64_t candidates = 0, body_faces = 0;
+  double mesh_volume = 0;      // enclosed by the input surfaces
+  double fraction_volume = 0;  // sum of volume fractions x cell volume
+  double max_closure = 0;      // largest |sum A n + sum S| / h^2 over cut cells
+  std::uint64_t exact_predicates = 0, filtered_predicates = 0;
+  std::vector<StageTime> timings;
+};
+
+// Reads and validates the inputs (one body per file, or per solid block of an ASCII STL).
+std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter);
+// Meshes bodies that are already read and validated.
+MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter);
+// Both, with the validation (topology, self-intersections, bodies disjoint).
+MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter);
+
+}  // namespace cutcell

@@ -1,0 +1,9 @@
+#pragma once
+#include <string>
+#include <vector>
+
+namespace cutcell::cli {
+// Each subcommand parses its own options and returns the process exit code.
+int mesh_command(const std::vector<std::string>& args);
+std::string mesh_usage();
+}  // namespace cutcell::cli

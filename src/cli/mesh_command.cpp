@@ -1,0 +1,136 @@
+#include <cutcell/error.hpp>
+#include <cutcell/mesher.hpp>
+#include <cutcell/writers.hpp>
+
+#include "cli/commands.hpp"
+
+#include <boost/program_options.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+namespace cutcell::cli {
+namespace po = boost::program_options;
+namespace {
+
+po::options_description mesh_options() {
+  po::options_description o("cutcell mesh [options] INPUT...\n\n"
+                            "Meshes closed surface models (STL ASCII/binary, OFF, OBJ, PLY) into a uniform Cartesian\n"
+                            "cut-cell grid. Each input file is a body with a 1-based id (the `stl` column of cells.txt).\n\n"
+                            "options");
+  o.add_options()
+      ("help,h", "show this help")
+      ("cells", po::value<std::string>(), "about N cubic cells around the model, padded by at least one cell per side")
+      ("dx", po::value<std::string>(), "cubic cell size H (instead of --cells)")
+      ("origin", po::value<std::string>(), "grid origin X,Y,Z (with --dx); default: grid centred on the model")
+      ("dims", po::value<std::string>(), "cells per axis NX,NY,NZ (with --dx); default: enough to cover the model plus padding")
+      ("output,o", po::value<std::string>()->default_value("cutcell-out"), "output folder (created if missing)")
+      ("precision", po::value<std::string>()->default_value("6"), "digits after the decimal point in cells.txt")
+      ("threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores (accepted; stages run on one thread for now)")
+      ("verify-exact", po::value<std::string>()->implicit_value("on"), "check the fast path against the exact path (not implemented yet: refused)")
+      ("quiet,q", "no progress messages (warnings and errors are still printed)");
+  return o;
+}
+
+std::vector<double> parse_numbers(const std::string& option, const std::string& text, std::size_t count) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(v))
+      fail(ErrorKind::Usage, "--" + option + ": '" + item + "' is not a number");
+    out.push_back(v);
+  }
+  if (out.size() != count) fail(ErrorKind::Usage, "--" + option + " takes " + std::to_string(count) + " comma-separated numbers, got '" + text + "'");
+  return out;
+}
+
+std::int64_t parse_integer(const std::string& option, const std::string& text, std::int64_t min) {
+  const double v = parse_numbers(option, text, 1)[0];
+  if (v != std::floor(v) || v < double(min) || v > 9e15)
+    fail(ErrorKind::Usage, "--" + option + " must be an integer >= " + std::to_string(min) + ", got '" + text + "'");
+  return std::int64_t(v);
+}
+
+}  // namespace
+
+std::string mesh_usage() {
+  std::ostringstream s;
+  s << mesh_options();
+  return s.str();
+}
+
+int mesh_command(const std::vector<std::string>& args) {
+  po::options_description visible = mesh_options();
+  po::options_description all;
+  all.add(visible).add_options()("input", po::value<std::vector<std::string>>());
+  po::positional_options_description pos;
+  pos.add("input", -1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
+  po::notify(vm);
+  if (vm.count("help")) {
+    std::cout << visible
+              << "\noutputs in the folder: cells.txt (the paper's fig. 10 table of cut cells), grid.vti (cell types and\n"
+                 "fractions for ParaView), surface.vtp (the clipped body faces), mesh.ccm (binary grid data for\n"
+                 "`cutcell asm`), summary.json (grid, counts, volumes, timings). Formats: README.md.\n";
+    return 0;
+  }
+  if (!vm.count("input")) fail(ErrorKind::Usage, "no input model given (try `cutcell mesh --help`)");
+  if (vm.count("verify-exact")) fail(ErrorKind::Usage, "--verify-exact is not implemented yet (the exact path is a later issue)");
+  MeshOptions options;
+  options.inputs = vm["input"].as<std::vector<std::string>>();
+  if (vm.count("cells")) options.grid.cells = parse_integer("cells", vm["cells"].as<std::string>(), 1);
+  if (vm.count("dx")) options.grid.dx = parse_numbers("dx", vm["dx"].as<std::string>(), 1)[0];
+  if (vm.count("origin")) {
+    auto v = parse_numbers("origin", vm["origin"].as<std::string>(), 3);
+    options.grid.origin = Vec3{v[0], v[1], v[2]};
+  }
+  if (vm.count("dims")) {
+    auto v = parse_numbers("dims", vm["dims"].as<std::string>(), 3);
+    std::array<std::int64_t, 3> d{};
+    for (int a = 0; a < 3; ++a) {
+      if (v[a] != std::floor(v[a]) || v[a] < 1) fail(ErrorKind::Usage, "--dims takes three positive integers");
+      d[a] = std::int64_t(v[a]);
+    }
+    options.grid.dims = d;
+  }
+  options.threads = int(parse_integer("threads", vm["threads"].as<std::string>(), 0));
+  io::OutputOptions out;
+  out.dir = vm["output"].as<std::string>();
+  out.precision = int(parse_integer("precision", vm["precision"].as<std::string>(), 1));
+  if (out.precision > 17) fail(ErrorKind::Usage, "--precision must be between 1 and 17");
+  const bool quiet = vm.count("quiet") > 0;
+
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  Reporter reporter;
+  reporter.warning = [](const std::string& w) { std::cerr << "cutcell: warning: " << w << "\n"; };
+  // Quick runs stay silent; once a run has taken a second, each stage says when it starts.
+  if (!quiet)
+    reporter.progress = [&](const std::string& stage) {
+      if (elapsed() >= 1.0) std::fprintf(stderr, "cutcell: [%7.2f s] %s\n", elapsed(), stage.c_str());
+    };
+  MeshResult result = run_mesher(options, reporter);
+  if (reporter.progress) reporter.progress("write");
+  out.total_seconds = elapsed();
+  io::write_outputs(result, out);
+  const double rel = (result.fraction_volume - result.mesh_volume) / result.mesh_volume;
+  std::fprintf(stderr, "cutcell: %lld cells (%lld x %lld x %lld), %lld cut, %lld inner; volume: fractions %.12g vs mesh %.12g (rel. diff %.2e); %.2f s -> %s\n",
+               (long long)result.grid.cell_count(), (long long)result.grid.dims[0], (long long)result.grid.dims[1],
+               (long long)result.grid.dims[2], (long long)result.cut, (long long)result.inner, result.fraction_volume,
+               result.mesh_volume, rel, elapsed(), out.dir.c_str());
+  return 0;
+}
+
+}  // namespace cutcell::cli

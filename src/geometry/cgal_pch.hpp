@@ -1,0 +1,7 @@
+// Precompiled CGAL headers for the cutcell_cgal target (readers and intersection checks).
+#pragma once
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/IO/polygon_soup_io.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/intersection.h>

@@ -1,0 +1,122 @@
+#include "geometry/predicates.hpp"
+
+#include <gmpxx.h>
+
+#include <cfloat>
+
+namespace cutcell::geometry {
+namespace {
+
+constexpr double kEps = DBL_EPSILON / 2;  // unit round-off
+// Shewchuk's first-stage bounds, doubled for margin.
+constexpr double kOrient2dBound = 2 * (3.0 + 16.0 * kEps) * kEps;
+constexpr double kOrient3dBound = 2 * (7.0 + 56.0 * kEps) * kEps;
+constexpr double kTiny = 1e-250;  // below this products may be subnormal: go exact
+
+int sign_of(const mpq_class& q) { return sgn(q); }
+int sign_of(double x) { return (x > 0) - (x < 0); }
+
+int orient2d_exact(double ax, double ay, double bx, double by, double cx, double cy) {
+  mpq_class det = (mpq_class(bx) - ax) * (mpq_class(cy) - ay) - (mpq_class(by) - ay) * (mpq_class(cx) - ax);
+  return sign_of(det);
+}
+
+int orient3d_exact(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  mpq_class u[3], v[3], w[3];
+  for (int i = 0; i < 3; ++i) {
+    u[i] = mpq_class(b[i]) - a[i];
+    v[i] = mpq_class(c[i]) - a[i];
+    w[i] = mpq_class(d[i]) - a[i];
+  }
+  mpq_class det = (u[1] * v[2] - u[2] * v[1]) * w[0] + (u[2] * v[0] - u[0] * v[2]) * w[1] +
+                  (u[0] * v[1] - u[1] * v[0]) * w[2];
+  return sign_of(det);
+}
+
+// The leading non-zero coefficient decides a sign that is exactly zero before perturbation.
+int first_nonzero(int s0, int s1, int s2 = 0) { return s0 ? s0 : (s1 ? s1 : s2); }
+
+}  // namespace
+
+PredicateStats& predicate_stats() {
+  static PredicateStats stats;  // process-wide counters only: no behaviour depends on them
+  return stats;
+}
+
+int orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
+  const double left = (bx - ax) * (cy - ay);
+  const double right = (by - ay) * (cx - ax);
+  const double det = left - right;
+  const double sum = std::abs(left) + std::abs(right);
+  if (std::abs(det) > kOrient2dBound * sum && sum > kTiny) {
+    predicate_stats().filtered.fetch_add(1, std::memory_order_relaxed);
+    return sign_of(det);
+  }
+  predicate_stats().exact.fetch_add(1, std::memory_order_relaxed);
+  return orient2d_exact(ax, ay, bx, by, cx, cy);
+}
+
+int orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  const Vec3 u = b - a, v = c - a, w = d - a;
+  const double m0 = u[1] * v[2] - u[2] * v[1], m1 = u[2] * v[0] - u[0] * v[2], m2 = u[0] * v[1] - u[1] * v[0];
+  const double det = m0 * w[0] + m1 * w[1] + m2 * w[2];
+  const double perm = (std::abs(u[1] * v[2]) + std::abs(u[2] * v[1])) * std::abs(w[0]) +
+                      (std::abs(u[2] * v[0]) + std::abs(u[0] * v[2])) * std::abs(w[1]) +
+                      (std::abs(u[0] * v[1]) + std::abs(u[1] * v[0])) * std::abs(w[2]);
+  if (std::abs(det) > kOrient3dBound * perm && perm > kTiny) {
+    predicate_stats().filtered.fetch_add(1, std::memory_order_relaxed);
+    return sign_of(det);
+  }
+  predicate_stats().exact.fetch_add(1, std::memory_order_relaxed);
+  return orient3d_exact(a, b, c, d);
+}
+
+int edge_point_side(const Vec3& v0, const Vec3& v1, int a, double A, int c, double C) {
+  // E_c - C' = N / d_a with N = N0 + e_c*d_a - e_a*d_c and N0 = -orient2d((v0a,v0c),(v1a,v1c),(A,C)).
+  const int sa = sign_of(v1[a] - v0[a]);  // exact: v0 and v1 are on opposite sides of a = A'
+  const int sc = sign_of(v1[c] - v0[c]);  // sign of a difference of doubles is exact
+  int n = -orient2d(v0[a], v0[c], v1[a], v1[c], A, C);
+  if (n == 0) n = a < c ? first_nonzero(-sc, sa) : sa;  // the lower axis has the larger shift
+  return n * sa;
+}
+
+int line_point_side(const Vec3& p0, const Vec3& p1, const Vec3& p2, int a, double A, int b, double B,
+                    double C) {
+  const int c = 3 - a - b;
+  Vec3 node;
+  node[a] = A;
+  node[b] = B;
+  node[c] = C;
+  // D' = n.(node' - p0) = D0 - n_x e - n_y e^2 - n_z e^3, and node' - P' = (C' - P_c) e_c.
+  int d = orient3d(p0, p1, p2, node);
+  const int c1 = next_axis(c), c2 = next_axis(c1);
+  const int nc = orient2d(p0[c1], p0[c2], p1[c1], p1[c2], p2[c1], p2[c2]);
+  if (d == 0) {
+    const int nx = orient2d(p0[1], p0[2], p1[1], p1[2], p2[1], p2[2]);
+    const int ny = orient2d(p0[2], p0[0], p1[2], p1[0], p2[2], p2[0]);
+    const int nz = orient2d(p0[0], p0[1], p1[0], p1[1], p2[0], p2[1]);
+    d = -first_nonzero(nx, ny, nz);
+  }
+  return -d * nc;
+}
+
+int line_pierces_triangle(const Vec3& p0, const Vec3& p1, const Vec3& p2, int d, double B, double C) {
+  const int u = next_axis(d), v = next_axis(u);
+  const int area = orient2d(p0[u], p0[v], p1[u], p1[v], p2[u], p2[v]);
+  if (area == 0) return 0;  // the triangle is parallel to the line
+  const Vec3* p[3] = {&p0, &p1, &p2};
+  for (int e = 0; e < 3; ++e) {
+    const Vec3& s = *p[e];
+    const Vec3& t = *p[(e + 1) % 3];
+    // O = O0 - (t_u - s_u) e_v + (t_v - s_v) e_u for the point (B - e_u, C - e_v).
+    int o = orient2d(s[u], s[v], t[u], t[v], B, C);
+    if (o == 0) {
+      const int du = sign_of(t[u] - s[u]), dv = sign_of(t[v] - s[v]);
+      o = u < v ? first_nonzero(dv, -du) : first_nonzero(-du, dv);
+    }
+    if (o != area) return 0;
+  }
+  return area;
+}
+
+}  // namespace cutcell::geometry

@@ -1,0 +1,40 @@
+#pragma once
+// Exact predicates with the symbolic perturbation of DESIGN.md: the grid is shifted by
+// (-e, -e^2, -e^3), so no input point lies on a grid plane, line or node and every decision has a
+// definite answer that all stages share. Each predicate is a floating-point filter (Shewchuk's
+// error bounds) with an exact GMP rational fallback; inputs are doubles, so the fallback is exact.
+#include <cutcell/notation.hpp>
+
+#include <atomic>
+
+namespace cutcell::geometry {
+
+// How often the exact fallback ran (for summary.json); relaxed counters, no ordering needed.
+struct PredicateStats {
+  std::atomic<std::uint64_t> filtered{0};
+  std::atomic<std::uint64_t> exact{0};
+};
+PredicateStats& predicate_stats();
+
+// sign((b-a) x (c-a)) for 2D points given as (x, y) pairs: +1 counter-clockwise, 0 collinear.
+int orient2d(double ax, double ay, double bx, double by, double cx, double cy);
+// sign(((b-a) x (c-a)) . (d-a)): the side of d relative to the plane through a, b, c.
+int orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
+
+// Side of the perturbed plane (axis q, value Q) a triangle corner lies on: +1 when coord >= Q.
+inline int corner_side(double coord, double Q) { return coord >= Q ? 1 : -1; }
+
+// Sign of (E_c - C') for E = segment v0-v1 intersected with the perturbed plane a = A', where
+// v0 and v1 lie on opposite sides of that plane and c != a.
+int edge_point_side(const Vec3& v0, const Vec3& v1, int a, double A, int c, double C);
+
+// Sign of (P_c - C') for P = plane of triangle (p0,p1,p2) intersected with the perturbed grid
+// line (a = A', b = B'), a != b, c the third axis. The line must not be parallel to the triangle.
+int line_point_side(const Vec3& p0, const Vec3& p1, const Vec3& p2, int a, double A, int b, double B,
+                    double C);
+
+// Whether the perturbed grid line along axis d at (d1 = B', d2 = C'), d1 = d+1, d2 = d+2, pierces
+// triangle (p0,p1,p2). Returns 0 when it misses, else the sign of the triangle normal's d component.
+int line_pierces_triangle(const Vec3& p0, const Vec3& p1, const Vec3& p2, int d, double B, double C);
+
+}  // namespace cutcell::geometry

@@ -1,0 +1,105 @@
+#include <cutcell/error.hpp>
+#include <cutcell/geometry.hpp>
+
+#include <algorithm>
+#include <numeric>
+#include <sstream>
+
+namespace cutcell::geometry {
+namespace {
+
+struct DirectedEdge {
+  std::uint32_t lo, hi;  // vertex ids, lo < hi
+  std::uint32_t tri;
+  bool forward;  // the triangle traverses lo -> hi
+  auto key() const { return std::pair(lo, hi); }
+};
+
+std::string describe_edge(const TriangleMesh& m, std::uint32_t a, std::uint32_t b) {
+  std::ostringstream s;
+  s.precision(17);
+  auto p = m.vertices[a], q = m.vertices[b];
+  s << "(" << p[0] << " " << p[1] << " " << p[2] << ")-(" << q[0] << " " << q[1] << " " << q[2] << ")";
+  return s.str();
+}
+
+std::vector<DirectedEdge> sorted_edges(const TriangleMesh& m) {
+  std::vector<DirectedEdge> edges;
+  edges.reserve(m.triangles.size() * 3);
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      std::uint32_t a = m.triangles[t][c], b = m.triangles[t][(c + 1) % 3];
+      edges.push_back({std::min(a, b), std::max(a, b), t, a < b});
+    }
+  std::sort(edges.begin(), edges.end(), [](const DirectedEdge& x, const DirectedEdge& y) {
+    return std::tie(x.lo, x.hi, x.tri) < std::tie(y.lo, y.hi, y.tri);
+  });
+  return edges;
+}
+
+std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+}  // namespace
+
+double enclosed_volume(const TriangleMesh& m) {
+  if (m.vertices.empty()) return 0;
+  const Vec3 o = m.vertices.front();
+  double six_v = 0;
+  for (const auto& t : m.triangles)
+    six_v += dot(m.vertices[t[0]] - o, cross(m.vertices[t[1]] - o, m.vertices[t[2]] - o));
+  return six_v / 6;
+}
+
+double surface_area(const TriangleMesh& m) {
+  double a = 0;
+  for (const auto& t : m.triangles)
+    a += norm(cross(m.vertices[t[1]] - m.vertices[t[0]], m.vertices[t[2]] - m.vertices[t[0]]));
+  return a / 2;
+}
+
+BodyCheck check_topology(Body& body, const WarningSink& warn) {
+  TriangleMesh& m = body.mesh;
+  const std::string where = body.source;
+  if (m.triangles.empty()) fail(ErrorKind::BadInput, where + ": no usable facets");
+  auto facet = [&](std::uint32_t t) { return "facet " + std::to_string(m.facet[t]); };
+  auto edges = sorted_edges(m);
+  std::vector<std::uint32_t> parent(m.triangles.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (std::size_t b = 0; b < edges.size();) {
+    std::size_t e = b;
+    while (e < edges.size() && edges[e].key() == edges[b].key()) ++e;
+    const auto& first = edges[b];
+    const std::size_t uses = e - b;
+    if (uses == 1)
+      fail(ErrorKind::BadInput, where + ": surface is not closed: edge " + describe_edge(m, first.lo, first.hi) +
+                                    " of " + facet(first.tri) + " has no neighbour (a hole in the surface); close it before meshing");
+    if (uses > 2)
+      fail(ErrorKind::BadInput, where + ": non-manifold edge " + describe_edge(m, first.lo, first.hi) + " shared by " +
+                                    std::to_string(uses) + " facets (" + facet(first.tri) + ", " + facet(edges[b + 1].tri) +
+                                    ", ...); split the touching solids into separate files");
+    if (first.forward == edges[b + 1].forward)
+      fail(ErrorKind::BadInput, where + ": inconsistent orientation: " + facet(first.tri) + " and " +
+                                    facet(edges[b + 1].tri) + " traverse edge " + describe_edge(m, first.lo, first.hi) +
+                                    " in the same direction; re-orient the facets consistently");
+    parent[find_root(parent, first.tri)] = find_root(parent, edges[b + 1].tri);
+    b = e;
+  }
+  BodyCheck check;
+  for (std::uint32_t t = 0; t < parent.size(); ++t) check.shells += find_root(parent, t) == t;
+  check.volume = enclosed_volume(m);
+  check.area = surface_area(m);
+  if (!(check.volume != 0))
+    fail(ErrorKind::BadInput, where + ": the closed surface encloses zero volume");
+  if (check.volume < 0) {
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+    check.volume = -check.volume;
+    check.flipped = true;
+    if (warn) warn(where + ": surface is oriented inward; flipped it");
+  }
+  return check;
+}
+
+}  // namespace cutcell::geometry

@@ -1,0 +1,304 @@
+#include <cutcell/error.hpp>
+#include <cutcell/writers.hpp>
+
+#include "io/atomic_file.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <memory>
+
+namespace cutcell::io {
+namespace fs = std::filesystem;
+namespace {
+
+template <class T>
+void put(std::ostream& o, const T& v) {
+  static_assert(std::is_trivially_copyable_v<T>);
+  o.write(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+// A record of one body in one cell, in (cell, body) order across bodies.
+struct RecordRef {
+  CellId cell;
+  std::size_t body_index;
+  const mesh::CutCell* rec;
+};
+
+std::vector<RecordRef> records_in_cell_order(const MeshResult& r) {
+  std::vector<RecordRef> refs;
+  for (std::size_t b = 0; b < r.cells.size(); ++b)
+    for (const auto& c : r.cells[b].cells) refs.push_back({c.cell, b, &c});
+  std::stable_sort(refs.begin(), refs.end(), [](const RecordRef& x, const RecordRef& y) { return x.cell < y.cell; });
+  return refs;
+}
+
+std::string fixed(double v, int precision) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", precision, v);
+  return buf;
+}
+
+std::string full(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+void write_cells_txt(const MeshResult& r, const std::vector<RecordRef>& refs, int precision, std::ostream& o) {
+  const Grid& g = r.grid;
+  o << "coordinate : " << full(g.origin[0]) << " " << full(g.origin[1]) << " " << full(g.origin[2]) << "\n";
+  o << "Number of Voxel information : " << g.dims[0] << " " << g.dims[1] << " " << g.dims[2] << "\n";
+  o << "Size of Voxel : " << full(g.spacing[0]) << " " << full(g.spacing[1]) << " " << full(g.spacing[2]) << "\n";
+  o << "Number of Cast Voxel : " << (r.inner + r.cut) << "\n";
+  o << "i j k stl a_xm a_xp a_ym a_yp a_zm a_zp vol\n";
+  for (const auto& ref : refs) {
+    if (r.type[ref.cell] != CellType::Cut || !ref.rec->cut) continue;
+    const auto idx = g.cell_index(ref.cell);
+    o << idx[0] << " " << idx[1] << " " << idx[2] << " " << r.cells[ref.body_index].body;
+    for (double a : ref.rec->af) o << " " << fixed(a, precision);
+    o << " " << fixed(ref.rec->vf, precision) << "\n";
+  }
+}
+
+// VTK XML with one appended raw block; `arrays` know their byte sizes before writing.
+struct AppendedArray {
+  std::string xml;                       // DataArray element without offset
+  std::uint64_t bytes;                   // payload size
+  std::function<void(std::ostream&)> write;
+};
+
+std::string offsets_into(std::vector<AppendedArray>& arrays, std::vector<std::string>& elements) {
+  std::uint64_t offset = 0;
+  for (auto& a : arrays) {
+    elements.push_back(a.xml + " format=\"appended\" offset=\"" + std::to_string(offset) + "\"/>\n");
+    offset += 8 + a.bytes;
+  }
+  return {};
+}
+
+void write_appended(std::ostream& o, std::vector<AppendedArray>& arrays) {
+  o << "  <AppendedData encoding=\"raw\">\n   _";
+  for (auto& a : arrays) {
+    put(o, a.bytes);
+    a.write(o);
+  }
+  o << "\n  </AppendedData>\n</VTKFile>\n";
+}
+
+void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merged, std::ostream& o) {
+  const Grid& g = r.grid;
+  const std::uint64_t n = g.cell_count();
+  // Record index per cell, for the fractions of cut cells and of the faces they share.
+  auto record_of = std::make_shared<std::vector<std::int32_t>>(n, -1);
+  for (std::size_t i = 0; i < merged.size(); ++i) (*record_of)[merged[i].cell] = std::int32_t(i);
+  std::vector<AppendedArray> arrays;
+  arrays.push_back({"        <DataArray type=\"UInt8\" Name=\"type\" NumberOfComponents=\"1\"", n, [&](std::ostream& s) {
+                      s.write(reinterpret_cast<const char*>(r.type.data()), std::streamsize(n));
+                    }});
+  arrays.push_back({"        <DataArray type=\"UInt16\" Name=\"body\" NumberOfComponents=\"1\"", 2 * n, [&](std::ostream& s) {
+                      s.write(reinterpret_cast<const char*>(r.body.data()), std::streamsize(2 * n));
+                    }});
+  arrays.push_back({"        <DataArray type=\"Float64\" Name=\"volume_fraction\" NumberOfComponents=\"1\"", 8 * n,
+                    [&, record_of](std::ostream& s) {
+                      for (std::uint64_t c = 0; c < n; ++c) {
+                        const auto ri = (*record_of)[c];
+                        double vf = ri >= 0 ? merged[ri].vf : (r.type[c] == CellType::Inner ? 1.0 : 0.0);
+                        put(s, vf);
+                      }
+                    }});
+  const std::array<std::int64_t, 3> stride{1, g.dims[0], g.dims[0] * g.dims[1]};
+  arrays.push_back({"        <DataArray type=\"Float64\" Name=\"area_fraction\" NumberOfComponents=\"6\"", 48 * n,
+                    [&, record_of, stride](std::ostream& s) {
+                      for (std::uint64_t c = 0; c < n; ++c) {
+                        const auto ri = (*record_of)[c];
+                        if (ri >= 0) {
+                          for (double a : merged[ri].af) put(s, a);
+                          continue;
+                        }
+                        const auto idx = g.cell_index(CellId(c));
+                        const bool in = r.type[c] == CellType::Inner;
+                        for (int d = 0; d < 6; ++d) {
+                          const int a = d / 2, side = d % 2 ? 1 : -1;
+                          const std::int64_t ni = idx[a] + side;
+                          double v = 0;
+                          if (ni >= 0 && ni < g.dims[a]) {
+                            const std::uint64_t nc = c + side * stride[a];
+                            const auto nr = (*record_of)[nc];
+                            v = nr >= 0 ? merged[nr].af[d ^ 1] : mesh::voxel_face_fraction(in, r.type[nc] == CellType::Inner);
+                          }
+                          put(s, v);
+                        }
+                      }
+                    }});
+  std::vector<std::string> elements;
+  offsets_into(arrays, elements);
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+  o << "  <ImageData WholeExtent=\"0 " << g.dims[0] << " 0 " << g.dims[1] << " 0 " << g.dims[2] << "\" Origin=\""
+    << full(g.origin[0]) << " " << full(g.origin[1]) << " " << full(g.origin[2]) << "\" Spacing=\"" << full(g.spacing[0]) << " "
+    << full(g.spacing[1]) << " " << full(g.spacing[2]) << "\">\n";
+  o << "    <Piece Extent=\"0 " << g.dims[0] << " 0 " << g.dims[1] << " 0 " << g.dims[2] << "\">\n";
+  o << "      <CellData Scalars=\"type\">\n";
+  for (const auto& e : elements) o << e;
+  o << "      </CellData>\n    </Piece>\n  </ImageData>\n";
+  write_appended(o, arrays);
+}
+
+// Body faces worth drawing: the zero-area slivers that degenerate positions produce are left out.
+bool drawable(const mesh::BodyFace& f) { return norm(f.vector_area) > 0; }
+
+void write_surface_vtp(const MeshResult& r, std::ostream& o) {
+  std::uint64_t polys = 0, points = 0;
+  for (const auto& bc : r.cells)
+    for (const auto& f : bc.faces)
+      if (drawable(f)) ++polys, points += f.point_count;
+  std::vector<AppendedArray> point_arrays, cell_arrays, poly_arrays;
+  point_arrays.push_back({"        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"", 24 * points, [&](std::ostream& s) {
+                            for (const auto& bc : r.cells)
+                              for (const auto& f : bc.faces)
+                                if (drawable(f))
+                                  for (std::uint32_t k = 0; k < f.point_count; ++k) put(s, bc.points[f.first_point + k]);
+                          }});
+  poly_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"connectivity\"", 8 * points, [&](std::ostream& s) {
+                           for (std::int64_t i = 0; i < std::int64_t(points); ++i) put(s, i);
+                         }});
+  poly_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"offsets\"", 8 * polys, [&](std::ostream& s) {
+                           std::int64_t off = 0;
+                           for (const auto& bc : r.cells)
+                             for (const auto& f : bc.faces)
+                               if (drawable(f)) put(s, off += f.point_count);
+                         }});
+  cell_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"cell\"", 8 * polys, [&](std::ostream& s) {
+                           for (const auto& bc : r.cells)
+                             for (const auto& f : bc.faces)
+                               if (drawable(f)) put(s, std::int64_t(f.cell));
+                         }});
+  cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"body\"", 4 * polys, [&](std::ostream& s) {
+                           for (const auto& bc : r.cells)
+                             for (const auto& f : bc.faces)
+                               if (drawable(f)) put(s, std::int32_t(bc.body));
+                         }});
+  cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"facet\"", 4 * polys, [&](std::ostream& s) {
+                           for (const auto& bc : r.cells)
+                             for (const auto& f : bc.faces)
+                               if (drawable(f)) put(s, std::int32_t(f.facet));
+                         }});
+  std::vector<AppendedArray> all;
+  for (auto* group : {&point_arrays, &cell_arrays, &poly_arrays})
+    for (auto& a : *group) all.push_back(a);
+  std::vector<std::string> el;
+  offsets_into(all, el);
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+  o << "  <PolyData>\n    <Piece NumberOfPoints=\"" << points << "\" NumberOfPolys=\"" << polys << "\">\n";
+  o << "      <Points>\n" << el[0] << "      </Points>\n";
+  o << "      <CellData Scalars=\"cell\">\n" << el[1] << el[2] << el[3] << "      </CellData>\n";
+  o << "      <Polys>\n" << el[4] << el[5] << "      </Polys>\n";
+  o << "    </Piece>\n  </PolyData>\n";
+  write_appended(o, all);
+}
+
+void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ostream& o) {
+  const Grid& g = r.grid;
+  std::vector<std::uint64_t> face_base(r.cells.size()), point_base(r.cells.size());
+  std::uint64_t faces = 0, points = 0;
+  for (std::size_t b = 0; b < r.cells.size(); ++b) {
+    face_base[b] = faces, point_base[b] = points;
+    faces += r.cells[b].faces.size(), points += r.cells[b].points.size();
+  }
+  o.write("CUTCELL1", 8);
+  put(o, std::uint32_t(1));
+  put(o, std::uint32_t(r.bodies.size()));
+  for (double v : g.origin) put(o, v);
+  for (double v : g.spacing) put(o, v);
+  for (auto v : g.dims) put(o, std::int64_t(v));
+  put(o, std::uint64_t(refs.size()));
+  put(o, faces);
+  put(o, points);
+  o.write(reinterpret_cast<const char*>(r.type.data()), std::streamsize(r.type.size()));
+  o.write(reinterpret_cast<const char*>(r.body.data()), std::streamsize(2 * r.body.size()));
+  for (const auto& ref : refs) {
+    const auto& c = *ref.rec;
+    put(o, std::int64_t(c.cell));
+    put(o, std::uint32_t(r.cells[ref.body_index].body));
+    put(o, std::uint32_t(c.cut ? 1 : 0));
+    put(o, c.vf);
+    for (double a : c.af) put(o, a);
+    put(o, face_base[ref.body_index] + c.first_face);
+    put(o, c.face_count);
+    put(o, std::uint32_t(0));
+  }
+  for (std::size_t b = 0; b < r.cells.size(); ++b)
+    for (const auto& f : r.cells[b].faces) {
+      put(o, std::uint32_t(r.cells[b].body));
+      put(o, f.facet);
+      put(o, point_base[b] + f.first_point);
+      put(o, f.point_count);
+      put(o, std::uint32_t(0));
+      for (double v : f.vector_area) put(o, v);
+    }
+  for (const auto& bc : r.cells)
+    for (const auto& p : bc.points) put(o, p);
+}
+
+void write_summary_json(const MeshResult& r, double total_seconds, std::ostream& o) {
+  const Grid& g = r.grid;
+  auto vec = [](const auto& v) { return "[" + full(double(v[0])) + ", " + full(double(v[1])) + ", " + full(double(v[2])) + "]"; };
+  o << "{\n  \"grid\": {\"origin\": " << vec(g.origin) << ", \"spacing\": " << vec(g.spacing) << ", \"dims\": ["
+    << g.dims[0] << ", " << g.dims[1] << ", " << g.dims[2] << "], \"cells\": " << g.cell_count() << "},\n";
+  o << "  \"bodies\": [";
+  for (std::size_t b = 0; b < r.bodies.size(); ++b) {
+    std::string src;
+    for (char c : r.bodies[b].source) src += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+    o << (b ? ", " : "") << "{\"id\": " << r.bodies[b].id << ", \"source\": \"" << src << "\", \"triangles\": "
+      << r.bodies[b].mesh.triangles.size() << ", \"volume\": " << full(r.checks[b].volume) << ", \"area\": " << full(r.checks[b].area)
+      << ", \"shells\": " << r.checks[b].shells << ", \"flipped\": " << (r.checks[b].flipped ? "true" : "false") << "}";
+  }
+  o << "],\n";
+  o << "  \"counts\": {\"cut\": " << r.cut << ", \"inner\": " << r.inner << ", \"outer\": " << r.outer
+    << ", \"candidates\": " << r.candidates << ", \"body_faces\": " << r.body_faces << "},\n";
+  const double rel = r.mesh_volume != 0 ? (r.fraction_volume - r.mesh_volume) / r.mesh_volume : 0;
+  o << "  \"volumes\": {\"mesh\": " << full(r.mesh_volume) << ", \"sum_of_fractions\": " << full(r.fraction_volume)
+    << ", \"relative_difference\": " << full(rel) << "},\n";
+  o << "  \"max_closure\": " << full(r.max_closure) << ",\n";
+  o << "  \"predicates\": {\"filtered\": " << r.filtered_predicates << ", \"exact\": " << r.exact_predicates << "},\n";
+  o << "  \"exact_path\": {\"flagged_cells\": 0, \"recomputed_cells\": 0, \"note\": \"topology is decided by exact predicates; the exact recomputation path is not implemented yet\"},\n";
+  o << "  \"timings\": {";
+  for (std::size_t i = 0; i < r.timings.size(); ++i) o << (i ? ", " : "") << "\"" << r.timings[i].stage << "\": " << full(r.timings[i].seconds);
+  o << ", \"total\": " << full(total_seconds) << "}\n}\n";
+}
+
+}  // namespace
+
+std::vector<CellFractions> merged_fractions(const MeshResult& r) {
+  std::vector<CellFractions> merged;
+  for (const auto& ref : records_in_cell_order(r)) {
+    if (merged.empty() || merged.back().cell != ref.cell) merged.push_back({ref.cell, 0, {}});
+    merged.back().vf += ref.rec->vf;
+    for (int d = 0; d < 6; ++d) merged.back().af[d] += ref.rec->af[d];
+  }
+  return merged;
+}
+
+void write_outputs(const MeshResult& r, const OutputOptions& options) {
+  const fs::path dir(options.dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir)) fail(ErrorKind::BadInput, options.dir + ": cannot create output folder");
+  const auto refs = records_in_cell_order(r);
+  const auto merged = merged_fractions(r);
+  std::vector<std::unique_ptr<AtomicFile>> files;
+  auto make = [&](const char* name, auto&& writer) {
+    files.push_back(std::make_unique<AtomicFile>(dir / name));
+    writer(files.back()->stream());
+    files.back()->finish();
+  };
+  make("cells.txt", [&](std::ostream& o) { write_cells_txt(r, refs, options.precision, o); });
+  make("grid.vti", [&](std::ostream& o) { write_grid_vti(r, merged, o); });
+  make("surface.vtp", [&](std::ostream& o) { write_surface_vtp(r, o); });
+  make("mesh.ccm", [&](std::ostream& o) { write_ccm(r, refs, o); });
+  make("summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, o); });
+  for (auto& f : files) f->commit();  // all complete: now replace the old files
+}
+
+}  // namespace cutcell::io

@@ -1,0 +1,132 @@
+#include <cutcell/clip.hpp>
+
+#include "geometry/predicates.hpp"
+
+#include <algorithm>
+
+namespace cutcell::mesh {
+namespace g = cutcell::geometry;
+namespace {
+
+// Triangle edge e runs from corner e to corner e+1; its endpoints in canonical (vertex id) order
+// make the constructed point independent of which triangle or direction produced it.
+std::pair<const Vec3*, const Vec3*> canonical_edge(const TriangleView& t, int e) {
+  int s = e, u = (e + 1) % 3;
+  if (t.vertex_id[u] < t.vertex_id[s]) std::swap(s, u);
+  return {t.corner[s], t.corner[u]};
+}
+
+int compare_planes(double value, double Q) { return value > Q ? 1 : -1; }
+
+int side_of(const TriangleView& t, const ClipVertex& v, int q, double Q) {
+  switch (v.kind) {
+    case ClipVertex::kCorner:
+      return g::corner_side((*t.corner[v.index])[q], Q);
+    case ClipVertex::kEdge: {
+      if (v.axis1 == q) return compare_planes(v.value1, Q);
+      auto [e0, e1] = canonical_edge(t, v.index);
+      return g::edge_point_side(*e0, *e1, v.axis1, v.value1, q, Q);
+    }
+    case ClipVertex::kLine:
+      if (v.axis1 == q) return compare_planes(v.value1, Q);
+      if (v.axis2 == q) return compare_planes(v.value2, Q);
+      return g::line_point_side(*t.corner[0], *t.corner[1], *t.corner[2], v.axis1, v.value1, v.axis2, v.value2, Q);
+  }
+  return 0;
+}
+
+ClipVertex intersection(const TriangleView& t, const EdgeSupport& s, int q, double Q) {
+  ClipVertex v;
+  if (s.plane_axis < 0) {
+    v.kind = ClipVertex::kEdge;
+    v.index = s.index;
+    v.axis1 = std::int8_t(q);
+    v.value1 = Q;
+    v.p = edge_point(t, s.index, q, Q);
+  } else {
+    v.kind = ClipVertex::kLine;
+    int a = s.plane_axis, b = q;
+    double A = s.value, B = Q;
+    if (b < a) std::swap(a, b), std::swap(A, B);
+    v.axis1 = std::int8_t(a), v.axis2 = std::int8_t(b);
+    v.value1 = A, v.value2 = B;
+    v.p[a] = A;
+    v.p[b] = B;
+    v.p[3 - a - b] = line_point_coordinate(t, a, A, b, B);
+  }
+  return v;
+}
+
+// Keeps the part of `in` on side `keep` of the perturbed plane q = Q.
+void clip_by_plane(const TriangleView& t, const ClippedPolygon& in, int q, double Q, int keep, ClippedPolygon& out) {
+  out.vertices.clear();
+  out.supports.clear();
+  const std::size_t n = in.vertices.size();
+  if (n == 0) return;
+  int first_side = side_of(t, in.vertices[0], q, Q);
+  int cur_side = first_side;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = i + 1 == n ? 0 : i + 1;
+    const int next_side = j == 0 ? first_side : side_of(t, in.vertices[j], q, Q);
+    const bool cur_in = cur_side == keep, next_in = next_side == keep;
+    const EdgeSupport& s = in.supports[i];
+    if (cur_in) {
+      out.vertices.push_back(in.vertices[i]);
+      out.supports.push_back(s);
+    }
+    if (cur_in != next_in) {
+      out.vertices.push_back(intersection(t, s, q, Q));
+      out.supports.push_back(cur_in ? EdgeSupport{std::int8_t(q), 0, Q} : s);
+    }
+    cur_side = next_side;
+  }
+}
+
+}  // namespace
+
+Vec3 edge_point(const TriangleView& t, int edge, int a, double A) {
+  auto [e0, e1] = canonical_edge(t, edge);
+  const Vec3 &v0 = *e0, &v1 = *e1;
+  if (v0[a] == A) return v0;
+  if (v1[a] == A) return v1;
+  const double s = (A - v0[a]) / (v1[a] - v0[a]);
+  Vec3 p = v0 + s * (v1 - v0);
+  p[a] = A;
+  return p;
+}
+
+double line_point_coordinate(const TriangleView& t, int a, double A, int b, double B) {
+  const int c = 3 - a - b;
+  // Start from the corner with the smallest vertex id so the value does not depend on the
+  // triangle's rotation in the file.
+  int first = 0;
+  for (int k = 1; k < 3; ++k)
+    if (t.vertex_id[k] < t.vertex_id[first]) first = k;
+  const Vec3& p0 = *t.corner[first];
+  const Vec3& p1 = *t.corner[(first + 1) % 3];
+  const Vec3& p2 = *t.corner[(first + 2) % 3];
+  const Vec3 n = cross(p1 - p0, p2 - p0);
+  return p0[c] - (n[a] * (A - p0[a]) + n[b] * (B - p0[b])) / n[c];
+}
+
+bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::array<std::int64_t, 3>& cell,
+                           ClippedPolygon& out, ClippedPolygon& scratch) {
+  out.vertices.resize(3);
+  out.supports.resize(3);
+  for (int c = 0; c < 3; ++c) {
+    out.vertices[c] = ClipVertex{*t.corner[c], ClipVertex::kCorner, std::int8_t(c), 0, 0, 0, 0};
+    out.supports[c] = EdgeSupport{-1, std::int8_t(c), 0};
+  }
+  for (int a = 0; a < 3; ++a) {
+    const double lo = grid.plane[a][cell[a]], hi = grid.plane[a][cell[a] + 1];
+    clip_by_plane(t, out, a, lo, +1, scratch);
+    clip_by_plane(t, scratch, a, hi, -1, out);
+    if (out.vertices.size() < 3) return false;
+  }
+  // Rounded coordinates may stray by an ulp out of the box that the exact predicates put them in.
+  for (auto& v : out.vertices)
+    for (int a = 0; a < 3; ++a) v.p[a] = std::clamp(v.p[a], grid.plane[a][cell[a]], grid.plane[a][cell[a] + 1]);
+  return true;
+}
+
+}  // namespace cutcell::mesh

@@ -1,0 +1,190 @@
+#include <cutcell/candidates.hpp>
+#include <cutcell/clip.hpp>
+#include <cutcell/fractions.hpp>
+
+#include "geometry/predicates.hpp"
+
+#include <algorithm>
+#include <cstdint>
+
+namespace cutcell::mesh {
+namespace {
+
+// What a cell's own clipped pieces say about its three low faces (the faces it shares with its
+// lower neighbours): Green's segment sum and the area of walls moved to the neighbour.
+struct LowFaces {
+  CellId cell;
+  std::array<double, 3> green{};
+  std::array<double, 3> wall{};
+};
+
+struct Piece {
+  CellId cell;  // the cell it ends in (after the wall rule)
+  BodyFace face;
+  double p_dot_s;   // p . S in the local frame of `cell`
+  bool on_face;     // lies in a face plane of its cell
+};
+
+// Axis a for which the whole triangle lies in plane a = value (-1 if none).
+int coplanar_axis(const TriangleView& t, const std::array<double, 3>& low) {
+  for (int a = 0; a < 3; ++a)
+    if ((*t.corner[0])[a] == low[a] && (*t.corner[1])[a] == low[a] && (*t.corner[2])[a] == low[a]) return a;
+  return -1;
+}
+
+int normal_sign(const TriangleView& t, int a) {
+  const int b = next_axis(a), c = next_axis(b);
+  return geometry::orient2d((*t.corner[0])[b], (*t.corner[0])[c], (*t.corner[1])[b], (*t.corner[1])[c],
+                            (*t.corner[2])[b], (*t.corner[2])[c]);
+}
+
+class CellBuilder {
+ public:
+  CellBuilder(const Grid& grid, const Body& body, const Crossings& crossings)
+      : grid_(grid), body_(body), crossings_(crossings), stride_{1, grid.dims[0], grid.dims[0] * grid.dims[1]} {}
+
+  BodyCells build() {
+    // (triangles) -> (cell, triangle) candidates
+    const auto candidates = find_candidates(grid_, body_.mesh);
+    out_.body = body_.id;
+    out_.candidates = candidates.size();
+    // (candidates) -> (pieces, low-face sums)
+    for (std::size_t b = 0; b < candidates.size();) {
+      std::size_t e = b;
+      while (e < candidates.size() && candidates[e].cell == candidates[b].cell) ++e;
+      clip_cell(candidates, b, e);
+      b = e;
+    }
+    std::stable_sort(pieces_.begin(), pieces_.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
+    // (pieces, low faces, crossings) -> (fractions). A cell whose pieces all moved away by the
+    // wall rule still gets a record: its low node lies in the solid but the cell does not.
+    std::size_t p = 0, l = 0;
+    while (p < pieces_.size() || l < lows_.size()) {
+      const CellId id = std::min(p < pieces_.size() ? pieces_[p].cell : INT64_MAX, l < lows_.size() ? lows_[l].cell : INT64_MAX);
+      std::size_t e = p;
+      while (e < pieces_.size() && pieces_[e].cell == id) ++e;
+      finish_cell(id, p, e);
+      p = e;
+      if (l < lows_.size() && lows_[l].cell == id) ++l;
+    }
+    return std::move(out_);
+  }
+
+ private:
+  void clip_cell(const std::vector<CellTriangle>& cand, std::size_t b, std::size_t e) {
+    const CellId id = cand[b].cell;
+    const auto idx = grid_.cell_index(id);
+    const std::array<double, 3> low{grid_.plane[0][idx[0]], grid_.plane[1][idx[1]], grid_.plane[2][idx[2]]};
+    LowFaces lf{id};
+    bool any = false;
+    for (std::size_t c = b; c < e; ++c) {
+      const std::uint32_t tri = cand[c].triangle;
+      const TriangleView t = TriangleView::of(body_.mesh, tri);
+      if (!clip_triangle_to_cell(grid_, t, idx, poly_, scratch_)) continue;
+      any = true;
+      Piece piece{id, BodyFace{id, tri, body_.mesh.facet[tri], out_.points.size(), std::uint32_t(poly_.vertices.size()), {}}, 0, false};
+      const std::size_t n = poly_.vertices.size();
+      Vec3 s{0, 0, 0};
+      for (std::size_t k = 0; k < n; ++k) {
+        const Vec3 q0 = poly_.vertices[k].p - Vec3{low[0], low[1], low[2]};
+        const Vec3 q1 = poly_.vertices[(k + 1) % n].p - Vec3{low[0], low[1], low[2]};
+        s = s + 0.5 * cross(q0, q1);
+        const EdgeSupport& sup = poly_.supports[k];
+        if (sup.plane_axis >= 0 && sup.value == low[sup.plane_axis]) {
+          const int a = sup.plane_axis, u = next_axis(a), v = next_axis(u);
+          lf.green[a] += q0[u] * q1[v] - q0[v] * q1[u];
+        }
+        out_.points.push_back(poly_.vertices[k].p);
+      }
+      piece.face.vector_area = s;
+      piece.p_dot_s = dot(poly_.vertices[0].p - Vec3{low[0], low[1], low[2]}, s);
+      const int wall_axis = coplanar_axis(t, low);
+      if (wall_axis >= 0) {
+        piece.on_face = true;
+        if (normal_sign(t, wall_axis) > 0) {
+          // Wall rule: the solid is on the - side, so the polygon belongs to the lower cell and the
+          // face's area fraction is what is strictly inside the solid.
+          lf.wall[wall_axis] += s[wall_axis];
+          piece.cell = id - stride_[wall_axis];
+          piece.face.cell = piece.cell;
+          piece.p_dot_s += grid_.spacing[wall_axis] * s[wall_axis];
+        }
+      }
+      pieces_.push_back(piece);
+    }
+    if (any) lows_.push_back(lf);
+  }
+
+  // Inside area of the face on plane p of axis a, spanning cell (j, k) on axes (a+1, a+2).
+  double face_area(int a, std::int64_t p, std::int64_t j, std::int64_t k) const {
+    const int b = next_axis(a), c = next_axis(b);
+    const double hb = grid_.plane[b][j + 1] - grid_.plane[b][j], hc = grid_.plane[c][k + 1] - grid_.plane[c][k];
+    // Boundary edges at u = h_u (line along c) and v = h_v (line along b); u = 0, v = 0 add nothing.
+    double twice = hb * crossings_.edge_length(grid_, c, p, j + 1, k) + hc * crossings_.edge_length(grid_, b, k + 1, p, j);
+    double wall = 0;
+    if (p < grid_.dims[a]) {
+      std::array<std::int64_t, 3> plus{};
+      plus[a] = p, plus[b] = j, plus[c] = k;
+      const CellId id = grid_.cell_id(plus[0], plus[1], plus[2]);
+      auto it = std::lower_bound(lows_.begin(), lows_.end(), id, [](const LowFaces& l, CellId x) { return l.cell < x; });
+      if (it != lows_.end() && it->cell == id) {
+        twice += it->green[a];
+        wall = it->wall[a];
+      }
+    }
+    return 0.5 * twice - wall;
+  }
+
+  void finish_cell(CellId id, std::size_t b, std::size_t e) {
+    const auto idx = grid_.cell_index(id);
+    const Vec3& h = grid_.spacing;
+    CutCell cell;
+    cell.cell = id;
+    cell.first_face = out_.faces.size();
+    cell.face_count = std::uint32_t(e - b);
+    double three_v = 0;
+    Vec3 closure{0, 0, 0};
+    bool cut = false;
+    for (std::size_t p = b; p < e; ++p) {
+      const Piece& piece = pieces_[p];
+      out_.faces.push_back(piece.face);
+      three_v += piece.p_dot_s;
+      closure = closure + piece.face.vector_area;
+      const double face_scale = h[0] * h[1] + h[1] * h[2] + h[2] * h[0];
+      if (!piece.on_face && norm(piece.face.vector_area) > 1e-13 * face_scale) cut = true;
+    }
+    for (int a = 0; a < 3; ++a) {
+      const int u = next_axis(a), v = next_axis(u);
+      const double lo = face_area(a, idx[a], idx[u], idx[v]);
+      const double hi = face_area(a, idx[a] + 1, idx[u], idx[v]);
+      const double full = (grid_.plane[u][idx[u] + 1] - grid_.plane[u][idx[u]]) * (grid_.plane[v][idx[v] + 1] - grid_.plane[v][idx[v]]);
+      cell.af[2 * a] = lo / full;
+      cell.af[2 * a + 1] = hi / full;
+      three_v += (grid_.plane[a][idx[a] + 1] - grid_.plane[a][idx[a]]) * hi;
+      closure[a] += hi - lo;
+    }
+    const double volume = grid_.cell_volume();
+    cell.vf = three_v / 3 / volume;
+    cell.closure = norm(closure) / std::cbrt(volume * volume);
+    cell.cut = cut;
+    if (!cut) cell.vf = cell.vf > 0.5 ? 1.0 : 0.0;
+    out_.cells.push_back(cell);
+  }
+
+  const Grid& grid_;
+  const Body& body_;
+  const Crossings& crossings_;
+  const std::array<std::int64_t, 3> stride_;
+  BodyCells out_;
+  std::vector<Piece> pieces_;
+  std::vector<LowFaces> lows_;  // sorted by cell: candidates come in cell order
+  ClippedPolygon poly_, scratch_;
+};
+
+}  // namespace
+
+BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings) {
+  return CellBuilder(grid, body, crossings).build();
+}
+
+}  // namespace cutcell::mesh

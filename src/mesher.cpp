@@ -1,0 +1,150 @@
+#include <cutcell/error.hpp>
+#include <cutcell/mesher.hpp>
+
+#include "geometry/predicates.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+namespace cutcell {
+namespace {
+
+class StageClock {
+ public:
+  StageClock(MeshResult& r, const Reporter& rep) : result_(r), reporter_(rep) {}
+  template <class F>
+  auto run(const std::string& stage, F&& f) {
+    if (reporter_.progress) reporter_.progress(stage);
+    const auto t0 = std::chrono::steady_clock::now();
+    struct Record {
+      StageClock* self;
+      std::string stage;
+      std::chrono::steady_clock::time_point t0;
+      ~Record() {
+        self->result_.timings.push_back({stage, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+      }
+    } record{this, stage, t0};
+    return f();
+  }
+
+ private:
+  MeshResult& result_;
+  const Reporter& reporter_;
+};
+
+void model_bounds(const std::vector<Body>& bodies, Vec3& lo, Vec3& hi) {
+  lo = bodies.front().mesh.vertices.front();
+  hi = lo;
+  for (const auto& b : bodies)
+    for (const auto& v : b.mesh.vertices)
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+}
+
+// Non-cut cells take the state of their low corner node, which the x-line walk gives exactly.
+void classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r) {
+  const auto& lc = crossings.lines[0];
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j) {
+      const std::int64_t line = g.line_id(0, j, k);
+      std::int64_t next = 0;
+      const CellId row = g.cell_id(0, j, k);
+      for (std::int64_t c = lc.offset[line]; c < lc.offset[line + 1]; ++c) {
+        const auto& x = lc.crossings[c];
+        if (x.winding_before)
+          for (std::int64_t i = next; i <= x.interval && i < g.dims[0]; ++i) {
+            r.type[row + i] = CellType::Inner;
+            r.body[row + i] = body_id;
+          }
+        next = std::max(next, x.interval + 1);
+      }
+    }
+}
+
+}  // namespace
+
+std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter) {
+  if (inputs.empty()) fail(ErrorKind::Usage, "no input model given");
+  std::vector<Body> bodies;
+  for (const auto& path : inputs)
+    for (auto& soup : io::read_model(path, reporter.warning)) {
+      Body b;
+      b.id = int(bodies.size()) + 1;
+      b.source = soup.name.empty() ? path : path + " (solid '" + soup.name + "')";
+      b.mesh = io::weld(soup, reporter.warning);
+      bodies.push_back(std::move(b));
+    }
+  if (bodies.size() > 65535) fail(ErrorKind::BadInput, "more than 65535 bodies");
+  return bodies;
+}
+
+MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter) {
+  MeshResult r;
+  StageClock clock(r, reporter);
+  r.bodies = std::move(bodies);
+  clock.run("validate", [&] {
+    for (auto& b : r.bodies) r.checks.push_back(geometry::check_topology(b, reporter.warning));
+    for (const auto& b : r.bodies) geometry::check_self_intersections(b);
+    if (r.bodies.size() > 1) geometry::check_bodies_disjoint(r.bodies);
+    return 0;
+  });
+  for (const auto& c : r.checks) r.mesh_volume += c.volume;
+  Vec3 lo, hi;
+  model_bounds(r.bodies, lo, hi);
+  r.grid = make_grid(request, lo, hi);
+  const Grid& g = r.grid;
+  r.type.assign(g.cell_count(), CellType::Outer);
+  r.body.assign(g.cell_count(), 0);
+  auto& stats = geometry::predicate_stats();
+  const auto exact0 = stats.exact.load(), filtered0 = stats.filtered.load();
+  for (const auto& b : r.bodies) {
+    // (body, grid) -> (crossings on every grid line)
+    const auto crossings = clock.run("sections", [&] { return mesh::compute_crossings(g, b); });
+    // (crossings) -> (inner cells)
+    clock.run("classify", [&] { classify_by_lines(g, crossings, std::uint16_t(b.id), r); return 0; });
+    // (body, crossings) -> (cut cells: body faces and fractions)
+    r.cells.push_back(clock.run("clip", [&] { return mesh::compute_body_cells(g, b, crossings); }));
+  }
+  r.exact_predicates = stats.exact.load() - exact0;
+  r.filtered_predicates = stats.filtered.load() - filtered0;
+  // Cut-cell records override the line classification; a cell cut by two bodies keeps the
+  // body holding more of it.
+  std::vector<double> best_vf;
+  for (const auto& bc : r.cells) {
+    r.candidates += bc.candidates;
+    for (const auto& c : bc.cells) {
+      auto& t = r.type[c.cell];
+      if (c.cut) {
+        r.max_closure = std::max(r.max_closure, c.closure);
+        r.body_faces += c.face_count;
+        if (t != CellType::Cut || c.vf > 0) r.body[c.cell] = std::uint16_t(bc.body);
+        t = CellType::Cut;
+      } else if (t != CellType::Cut) {
+        t = c.vf > 0.5 ? CellType::Inner : CellType::Outer;
+        r.body[c.cell] = t == CellType::Inner ? std::uint16_t(bc.body) : 0;
+      }
+    }
+  }
+  double inner_cells = 0, cut_volume = 0;
+  for (const auto t : r.type) {
+    r.cut += t == CellType::Cut;
+    r.inner += t == CellType::Inner;
+  }
+  r.outer = g.cell_count() - r.cut - r.inner;
+  for (const auto& bc : r.cells)
+    for (const auto& c : bc.cells)
+      if (r.type[c.cell] == CellType::Cut) cut_volume += c.vf;
+  inner_cells = double(r.inner);
+  r.fraction_volume = (inner_cells + cut_volume) * g.cell_volume();
+  return r;
+}
+
+MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto bodies = read_bodies(options.inputs, reporter);
+  const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  MeshResult r = mesh_bodies(std::move(bodies), options.grid, reporter);
+  r.timings.insert(r.timings.begin(), {"read", read_seconds});
+  return r;
+}
+
+}  // namespace cutcell

@@ -1,0 +1,186 @@
+#include "checks.hpp"
+#include "shapes.hpp"
+
+#include <cutcell/error.hpp>
+
+#include <map>
+#include <random>
+
+namespace cutcell::test {
+namespace {
+
+double overlap(double a0, double a1, double b0, double b1) { return std::max(0.0, std::min(a1, b1) - std::max(a0, b0)); }
+
+// A box: every volume fraction is the product of three 1D overlaps, every face fraction of two.
+void expect_box_fractions(const MeshResult& r, const Vec3& lo, const Vec3& hi) {
+  std::map<CellId, io::CellFractions> rec;
+  for (const auto& f : io::merged_fractions(r)) rec[f.cell] = f;
+  const auto& g = r.grid;
+  int failures = 0;
+  for (CellId c = 0; c < g.cell_count() && failures < 10; ++c) {
+    const auto idx = g.cell_index(c);
+    std::array<double, 3> ov{};
+    for (int a = 0; a < 3; ++a)
+      ov[a] = overlap(g.plane[a][idx[a]], g.plane[a][idx[a] + 1], lo[a], hi[a]) / g.spacing[a];
+    const double vf = ov[0] * ov[1] * ov[2];
+    auto it = rec.find(c);
+    const double got_vf = it != rec.end() ? it->second.vf : (r.type[c] == CellType::Inner ? 1.0 : 0.0);
+    if (std::abs(got_vf - vf) > 1e-12) {
+      ++failures;
+      ADD_FAILURE() << "cell " << idx[0] << "," << idx[1] << "," << idx[2] << " vf " << got_vf << " expected " << vf;
+    }
+    const auto af = face_fractions(r, rec, c);
+    for (int d = 0; d < 6; ++d) {
+      const int a = d / 2, u = next_axis(a), v = next_axis(u);
+      const double x = g.plane[a][idx[a] + (d % 2)];
+      // A face in the box's plane is a wall: only what is strictly inside counts.
+      const bool inside_plane = lo[a] < x && x < hi[a];
+      const double want = inside_plane ? ov[u] * ov[v] : 0.0;
+      if (std::abs(af[d] - want) > 1e-12) {
+        ++failures;
+        ADD_FAILURE() << "cell " << idx[0] << "," << idx[1] << "," << idx[2] << " face " << d << " af " << af[d] << " expected " << want;
+      }
+    }
+  }
+}
+
+TEST(Box, FractionsAreProductsOfOverlapsAtArbitraryOffsets) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Vec3 lo{u(rng), u(rng), u(rng)};
+    const Vec3 hi = lo + Vec3{0.3 + 2 * u(rng), 0.3 + 2 * u(rng), 0.3 + 2 * u(rng)};
+    const double h = 0.17 + 0.2 * u(rng);
+    const Vec3 origin{lo[0] - h * (1 + u(rng)), lo[1] - h * (1 + u(rng)), lo[2] - h * (1 + u(rng))};
+    const auto r = mesh_one(make_body(box(lo, hi)), dx_grid(h, origin, {std::int64_t(std::ceil((hi[0] - origin[0]) / h)) + 1,
+                                                                        std::int64_t(std::ceil((hi[1] - origin[1]) / h)) + 1,
+                                                                        std::int64_t(std::ceil((hi[2] - origin[2]) / h)) + 1}));
+    expect_box_fractions(r, lo, hi);
+    expect_consistent(r);
+  }
+}
+
+TEST(Box, OnGridPlanesGivesThePlainVoxelMesh) {
+  const Vec3 lo{1, 2, 3}, hi{2.5, 3, 4.25};
+  const auto r = mesh_one(make_body(box(lo, hi)), dx_grid(0.25, {0, 1, 2}, {14, 12, 12}));
+  EXPECT_EQ(r.cut, 0);
+  EXPECT_EQ(r.inner, 6 * 4 * 5);
+  expect_box_fractions(r, lo, hi);
+  expect_consistent(r);
+}
+
+TEST(Box, FaceOnOnePlaneOnly) {
+  // x faces on planes, y and z faces off them.
+  const Vec3 lo{1, 2.1, 3.05}, hi{2, 2.9, 3.6};
+  const auto r = mesh_one(make_body(box(lo, hi)), dx_grid(0.25, {0, 1, 2}, {14, 12, 12}));
+  expect_box_fractions(r, lo, hi);
+  expect_consistent(r);
+}
+
+struct ShapeCase {
+  std::string name;
+  TriangleMesh mesh;
+  std::int64_t cells;
+};
+
+class Shapes : public ::testing::TestWithParam<int> {};
+
+std::vector<ShapeCase> shape_cases() {
+  std::vector<ShapeCase> s;
+  s.push_back({"rotated_cube", transformed(box({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}), rotation({1, 2, 3}, 0.7), {0.1, 0.2, 0.3}), 4000});
+  s.push_back({"rotated_cube_fine", transformed(box({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}), rotation({-1, 0.3, 2}, 1.3), {5, 6, 7}), 30000});
+  s.push_back({"tetrahedron", tetrahedron({0, 0, 0}, {1.1, 0.1, 0}, {0.2, 0.9, 0.1}, {0.3, 0.2, 1.2}), 3000});
+  s.push_back({"octahedron", octahedron({0.013, -0.021, 0.007}, 1.0), 5000});
+  s.push_back({"uv_sphere", uv_sphere({0.01, 0.02, 0.03}, 1.0, 16, 32), 20000});
+  s.push_back({"torus", torus({0.0, 0.0, 0.0}, 1.0, 0.35, 16, 32), 20000});
+  s.push_back({"hollow_box", merged(box({0, 0, 0}, {1, 1, 1}), box({0.3, 0.25, 0.35}, {0.7, 0.8, 0.6}), true), 8000});
+  s.push_back({"two_disjoint_cubes", merged(box({0, 0, 0}, {1, 1, 1}), box({1.5, 0.2, 0.1}, {2.2, 0.9, 0.8})), 8000});
+  s.push_back({"thin_plate", transformed(box({-1, -1, -0.01}, {1, 1, 0.01}), rotation({0.2, 0.1, 1}, 0.3), {0, 0, 0}), 6000});
+  s.push_back({"cone", cone({0.03, 0.02, 0.01}, 1, 1.5, 24), 12000});
+  return s;
+}
+
+TEST_P(Shapes, ConservesVolumeClosesCellsAndSharesFaces) {
+  const auto c = shape_cases()[GetParam()];
+  SCOPED_TRACE(c.name);
+  const auto r = mesh_one(make_body(c.mesh), cells_grid(c.cells));
+  EXPECT_GT(r.cut, 0);
+  EXPECT_GT(r.inner + r.cut, 0);
+  expect_consistent(r);
+}
+
+INSTANTIATE_TEST_SUITE_P(All, Shapes, ::testing::Range(0, int(shape_cases().size())),
+                         [](const auto& info) { return shape_cases()[info.param].name; });
+
+TEST(Cone, TipInsideACellWithoutTouchingItsFaces) {
+  // The tip of this cone sits strictly inside cell (2,2,3) of a grid of h = 1, touching none of
+  // its faces (the paper's sharp-vertex cell).
+  const auto m = cone({2.5, 2.5, 0.5}, 1.6, 3.0, 12);  // tip at z = 3.5
+  const auto r = mesh_one(make_body(m), dx_grid(1.0, {0, 0, -0.0}, {6, 6, 6}));
+  const CellId tip = r.grid.cell_id(2, 2, 3);
+  EXPECT_EQ(r.type[tip], CellType::Cut);
+  expect_consistent(r);
+}
+
+TEST(Bodies, TwoDisjointBodiesKeepTheirIds) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({1.3, 0, 0}, {2.1, 1, 1}), 2, "b")};
+  const auto r = mesh_bodies(bodies, cells_grid(5000), silent());
+  ASSERT_EQ(r.cells.size(), 2u);
+  EXPECT_EQ(r.cells[0].body, 1);
+  EXPECT_EQ(r.cells[1].body, 2);
+  expect_consistent(r);
+}
+
+TEST(Bodies, OverlappingBodiesAreRefusedUntilUnion) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({0.5, 0, 0}, {2.1, 1, 1}), 2, "b")};
+  EXPECT_THROW(mesh_bodies(bodies, cells_grid(5000), silent()), Error);
+}
+
+TEST(Validation, InwardBodyIsFlipped) {
+  auto m = box({0, 0, 0}, {1, 1, 1});
+  for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  std::vector<std::string> warnings;
+  Reporter rep{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
+  const auto r = mesh_bodies({make_body(m)}, cells_grid(1000), rep);
+  EXPECT_TRUE(r.checks[0].flipped);
+  EXPECT_EQ(warnings.size(), 1u);
+  expect_consistent(r);
+}
+
+TEST(Validation, OpenSurfaceIsAnErrorNamingTheFacet) {
+  auto m = box({0, 0, 0}, {1, 1, 1});
+  m.triangles.pop_back();
+  try {
+    mesh_one(make_body(m, 1, "open.stl"), cells_grid(1000));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput);
+    EXPECT_NE(std::string(e.what()).find("open.stl"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("not closed"), std::string::npos);
+  }
+}
+
+TEST(Validation, InconsistentOrientationIsAnError) {
+  auto m = box({0, 0, 0}, {1, 1, 1});
+  std::swap(m.triangles[3][1], m.triangles[3][2]);
+  EXPECT_THROW(mesh_one(make_body(m), cells_grid(1000)), Error);
+}
+
+TEST(Validation, SelfIntersectionIsAnError) {
+  // Two interpenetrating cubes merged into one body.
+  auto m = merged(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5}));
+  try {
+    mesh_one(make_body(m), cells_grid(1000));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Geometry);
+  }
+}
+
+TEST(Validation, NestedShellsWithSameOrientationAreAnError) {
+  auto m = merged(box({0, 0, 0}, {1, 1, 1}), box({0.3, 0.3, 0.3}, {0.6, 0.6, 0.6}));  // cavity not inverted
+  EXPECT_THROW(mesh_one(make_body(m), cells_grid(2000)), Error);
+}
+
+}  // namespace
+}  // namespace cutcell::test

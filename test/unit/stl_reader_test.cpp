@@ -1,0 +1,123 @@
+#include <cutcell/error.hpp>
+#include <cutcell/io.hpp>
+
+#include "checks.hpp"
+#include "shapes.hpp"
+
+#include <cstring>
+#include <iomanip>
+
+namespace cutcell::test {
+namespace {
+
+std::string ascii_stl(const TriangleMesh& m, const std::string& name = "part") {
+  std::string s = "solid " + name + "\n";
+  char buf[256];
+  for (const auto& t : m.triangles) {
+    s += "  facet normal 0 0 0\n    outer loop\n";
+    for (auto v : t) {
+      std::snprintf(buf, sizeof buf, "      vertex %.17g %.17g %.17g\n", m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]);
+      s += buf;
+    }
+    s += "    endloop\n  endfacet\n";
+  }
+  return s + "endsolid " + name + "\n";
+}
+
+std::string binary_stl(const TriangleMesh& m, const std::string& header = "solid binary file") {
+  std::string s(80, ' ');
+  std::memcpy(s.data(), header.data(), std::min<std::size_t>(80, header.size()));
+  const auto n = std::uint32_t(m.triangles.size());
+  s.append(reinterpret_cast<const char*>(&n), 4);
+  for (const auto& t : m.triangles) {
+    float f[12] = {};
+    for (int c = 0; c < 3; ++c)
+      for (int a = 0; a < 3; ++a) f[3 + 3 * c + a] = float(m.vertices[t[c]][a]);
+    s.append(reinterpret_cast<const char*>(f), 48);
+    s.append(2, '\0');
+  }
+  return s;
+}
+
+std::string error_of(const std::string& bytes) {
+  try {
+    io::parse_stl(bytes, "bad.stl", nullptr);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(StlReader, AsciiAndBinaryOfTheSameModelGiveIdenticalResults) {
+  // float-representable coordinates, so both encodings hold the same numbers
+  const auto m = transformed(uv_sphere({0.25, 0.5, 0.125}, 1.0, 10, 20), rotation({1, 1, 0}, 0.5), {0, 0, 0});
+  TriangleMesh mf = m;
+  for (auto& v : mf.vertices)
+    for (double& x : v) x = double(float(x));
+  const auto a = io::parse_stl(ascii_stl(mf), "a.stl", nullptr);
+  const auto b = io::parse_stl(binary_stl(mf), "b.stl", nullptr);
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  for (std::size_t i = 0; i < a[0].corners.size(); ++i)
+    ASSERT_EQ(a[0].corners[i], b[0].corners[i]) << "corner " << i << " " << std::setprecision(17) << a[0].corners[i][0] << " " << b[0].corners[i][0];
+  Body ba{1, "a", io::weld(a[0], nullptr)}, bb{1, "b", io::weld(b[0], nullptr)};
+  const auto ra = mesh_one(ba, cells_grid(3000)), rb = mesh_one(bb, cells_grid(3000));
+  const auto fa = io::merged_fractions(ra), fb = io::merged_fractions(rb);
+  ASSERT_EQ(fa.size(), fb.size());
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(fa[i].cell, fb[i].cell);
+    EXPECT_EQ(fa[i].vf, fb[i].vf);
+    EXPECT_EQ(fa[i].af, fb[i].af);
+  }
+}
+
+TEST(StlReader, BinaryStartingWithSolidIsReadAsBinary) {
+  const auto m = box({0, 0, 0}, {1, 1, 1});
+  const auto s = io::parse_stl(binary_stl(m, "solid looks like ascii"), "b.stl", nullptr);
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].corners.size(), 36u);
+}
+
+TEST(StlReader, WeldsByExactCoordinatesAndMinusZero) {
+  TriangleSoup soup;
+  soup.source = "w";
+  soup.corners = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-0.0, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const auto m = io::weld(soup, nullptr);
+  EXPECT_EQ(m.vertices.size(), 4u);
+  EXPECT_EQ(m.triangles.size(), 2u);
+}
+
+TEST(StlReader, AsciiDetailsAreAccepted) {
+  const std::string text =
+      "\xEF\xBB\xBFSOLID my part name\r\n facet NORMAL 0 0 1\r\n\touter loop\r\n vertex 0 0 0\r\n vertex 1 0 0\r\n"
+      " vertex 0 1 0\r\n endloop\r\n endfacet\r\nendsolid\r\nsolid second\nfacet normal 0 0 0 outer loop vertex 0 0 1e0 vertex 1 0 1 "
+      "vertex 0 1 1 endloop endfacet endsolid second\n";
+  const auto s = io::parse_stl(text, "a.stl", nullptr);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0].name, "my part name");
+  EXPECT_EQ(s[1].corners[0][2], 1.0);
+}
+
+TEST(StlReader, BadFilesGiveClearErrors) {
+  const auto m = box({0, 0, 0}, {1, 1, 1});
+  const auto bin = binary_stl(m, "header");
+  EXPECT_NE(error_of(bin.substr(0, bin.size() - 10)).find("does not match"), std::string::npos);
+  EXPECT_NE(error_of("").find("empty"), std::string::npos);
+  EXPECT_NE(error_of("hello").find("not an STL"), std::string::npos);
+  EXPECT_NE(error_of("solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 nan\n").find(":4:"), std::string::npos);
+  EXPECT_NE(error_of("solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 1,5 vertex").find("number"), std::string::npos);
+  EXPECT_NE(error_of("solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\nendloop\n")
+                .find("more than three"),
+            std::string::npos);
+  EXPECT_NE(error_of("solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 0").find("end of file"), std::string::npos);
+  std::string nan_bin = bin;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(nan_bin.data() + 84 + 50 * 3 + 12, &nan, 4);
+  EXPECT_NE(error_of(nan_bin).find("facet 4"), std::string::npos);
+  std::string zero = bin.substr(0, 84);
+  std::memset(zero.data() + 80, 0, 4);
+  EXPECT_NE(error_of(zero).find("zero facets"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cutcell::test
