@@ -1,0 +1,192 @@
+#!/usr/bin/env python3
+"""CLI smoke tests: runs the cutcell binary as a user would and reads back every output file.
+
+usage: cli_test.py CUTCELL_BINARY SOURCE_DIR
+"""
+import json
+import os
+import re
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import unittest
+import xml.etree.ElementTree as ET
+
+BIN, SRC = sys.argv[1], sys.argv[2]
+MODELS = os.path.join(SRC, "reference_models")
+
+
+def slurp(path, mode="r"):
+    with open(path, mode) as f:
+        return f.read()
+
+
+def spit(path, content):
+    with open(path, "wb" if isinstance(content, bytes) else "w") as f:
+        f.write(content)
+
+
+def run(*args):
+    p = subprocess.run([BIN, *args], capture_output=True, text=True, timeout=300)
+    return p.returncode, p.stdout, p.stderr
+
+
+def read_vtk_appended(path):
+    """Returns (xml root, {array name: bytes}) of a VTK XML file with one raw appended block."""
+    data = slurp(path, "rb")
+    start = data.index(b"<AppendedData")
+    under = data.index(b"_", start) + 1
+    head = data[:start].decode() + "</VTKFile>"
+    root = ET.fromstring(head)
+    arrays = {}
+    for el in root.iter("DataArray"):
+        off = under + int(el.get("offset"))
+        (n,) = struct.unpack_from("<Q", data, off)
+        arrays[el.get("Name")] = data[off + 8: off + 8 + n]
+    return root, arrays
+
+
+def read_ccm(path):
+    d = slurp(path, "rb")
+    assert d[:8] == b"CUTCELL1", d[:8]
+    version, bodies = struct.unpack_from("<II", d, 8)
+    origin = struct.unpack_from("<3d", d, 16)
+    spacing = struct.unpack_from("<3d", d, 40)
+    dims = struct.unpack_from("<3q", d, 64)
+    nrec, nfaces, npoints = struct.unpack_from("<3Q", d, 88)
+    n = dims[0] * dims[1] * dims[2]
+    off = 112
+    types = d[off: off + n]
+    off += n + 2 * n
+    recs = []
+    for r in range(nrec):
+        cell, body, flags, vf = struct.unpack_from("<qIId", d, off)
+        af = struct.unpack_from("<6d", d, off + 24)
+        first, count = struct.unpack_from("<QI", d, off + 72)
+        recs.append((cell, body, flags, vf, af, first, count))
+        off += 88
+    off += 48 * nfaces
+    assert off + 24 * npoints == len(d), (off, npoints, len(d))
+    return dict(version=version, bodies=bodies, origin=origin, spacing=spacing, dims=dims, types=types, records=recs)
+
+
+class Cli(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="cutcell-cli-")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_help_documents_every_option(self):
+        rc, out, _ = run("--help")
+        self.assertEqual(rc, 0)
+        self.assertIn("mesh", out)
+        rc, out, _ = run("mesh", "--help")
+        self.assertEqual(rc, 0)
+        for opt in ("--cells", "--dx", "--origin", "--dims", "--output", "--precision", "--threads", "--verify-exact", "--quiet"):
+            self.assertIn(opt, out)
+
+    def test_mesh_writes_every_output_consistently(self):
+        out = os.path.join(self.tmp, "o")
+        model = os.path.join(MODELS, "sphere_32.stl")
+        rc, _, err = run("mesh", model, "--cells", "20000", "-o", out, "--precision", "12")
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertRegex(err, r"cells .* cut, .* inner; volume")
+        s = json.loads(slurp(os.path.join(out, "summary.json")))
+        vol = s["volumes"]["mesh"]
+        self.assertLess(abs(s["volumes"]["relative_difference"]), 1e-12)
+        h = s["grid"]["spacing"]
+        cellvol = h[0] * h[1] * h[2]
+        # cells.txt: the paper's header and one row per cut cell
+        lines = slurp(os.path.join(out, "cells.txt")).splitlines()
+        self.assertTrue(lines[0].startswith("coordinate : "))
+        self.assertEqual(lines[1], "Number of Voxel information : %d %d %d" % tuple(s["grid"]["dims"]))
+        self.assertTrue(lines[2].startswith("Size of Voxel : "))
+        self.assertEqual(lines[3], "Number of Cast Voxel : %d" % (s["counts"]["cut"] + s["counts"]["inner"]))
+        self.assertEqual(lines[4], "i j k stl a_xm a_xp a_ym a_yp a_zm a_zp vol")
+        rows = [l.split() for l in lines[5:]]
+        self.assertEqual(len(rows), s["counts"]["cut"])
+        txt_volume = (sum(float(r[10]) for r in rows) + s["counts"]["inner"]) * cellvol
+        self.assertAlmostEqual(txt_volume / vol, 1.0, delta=1e-9)
+        # grid.vti: the sum of the volume fractions is the mesh volume
+        root, arr = read_vtk_appended(os.path.join(out, "grid.vti"))
+        n = s["grid"]["cells"]
+        vf = struct.unpack("<%dd" % n, arr["volume_fraction"])
+        self.assertAlmostEqual(sum(vf) * cellvol / vol, 1.0, delta=1e-12)
+        types = arr["type"]
+        self.assertEqual(sum(1 for t in types if t == 1), s["counts"]["cut"])
+        self.assertEqual(len(arr["area_fraction"]), 48 * n)
+        # surface.vtp: the body faces together are the closed surface again
+        root, arr = read_vtk_appended(os.path.join(out, "surface.vtp"))
+        pts = struct.unpack("<%dd" % (len(arr["Points"]) // 8), arr["Points"])
+        offsets = struct.unpack("<%dq" % (len(arr["offsets"]) // 8), arr["offsets"])
+        six_v, start = 0.0, 0
+        for end in offsets:
+            poly = [pts[3 * i: 3 * i + 3] for i in range(start, end)]
+            for k in range(1, len(poly) - 1):
+                a, b, c = poly[0], poly[k], poly[k + 1]
+                six_v += (a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) + a[2] * (b[0] * c[1] - b[1] * c[0]))
+            start = end
+        self.assertAlmostEqual(six_v / 6 / vol, 1.0, delta=1e-9)
+        # mesh.ccm: header, dense types and records agree with the summary
+        ccm = read_ccm(os.path.join(out, "mesh.ccm"))
+        self.assertEqual(list(ccm["dims"]), s["grid"]["dims"])
+        cut_vf = sum(r[3] for r in ccm["records"] if ccm["types"][r[0]] == 1)
+        self.assertAlmostEqual((cut_vf + s["counts"]["inner"]) * cellvol / vol, 1.0, delta=1e-12)
+
+    def test_explicit_grid(self):
+        out = os.path.join(self.tmp, "o")
+        rc, _, err = run("mesh", os.path.join(MODELS, "cube.stl"), "--dx", "0.25", "--origin=-0.5,-0.5,-0.5", "--dims", "8,8,8", "-o", out, "-q")
+        self.assertEqual(rc, 0, err)
+        s = json.loads(slurp(os.path.join(out, "summary.json")))
+        self.assertEqual(s["counts"]["cut"], 0)
+        self.assertEqual(s["counts"]["inner"], 64)
+
+    def test_usage_errors_exit_1(self):
+        cube = os.path.join(MODELS, "cube.stl")
+        for args in (["--cells", "0"], ["--cells", "abc"], ["--dx", "-1"], ["--cells", "100", "--dx", "1"],
+                     ["--dx", "0.1", "--origin", "1,2"], ["--bogus"], []):
+            rc, _, err = run("mesh", cube, *args, "-o", os.path.join(self.tmp, "u"))
+            self.assertEqual(rc, 1, (args, err))
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "u", "cells.txt")))
+
+    def test_bad_input_keeps_earlier_outputs(self):
+        out = os.path.join(self.tmp, "o")
+        rc, _, err = run("mesh", os.path.join(MODELS, "cube.stl"), "--cells", "1000", "-o", out, "-q")
+        self.assertEqual(rc, 0, err)
+        before = slurp(os.path.join(out, "cells.txt"))
+        data = slurp(os.path.join(MODELS, "sphere_8.stl"), "rb")
+        bad = {"truncated.stl": data[:-7], "open.stl": data[:84 - 4] + struct.pack("<I", 223) + data[84:-50],
+               "garbage.stl": b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 zero\n", "missing.stl": None}
+        for name, content in bad.items():
+            path = os.path.join(self.tmp, name)
+            if content is not None:
+                spit(path, content)
+            rc, _, err = run("mesh", path, "--cells", "1000", "-o", out)
+            self.assertEqual(rc, 2, (name, err))
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+            self.assertIn(name, err)
+            self.assertEqual(slurp(os.path.join(out, "cells.txt")), before)
+            self.assertEqual([f for f in os.listdir(out) if f.startswith(".")], [])
+
+    def test_two_bodies_get_their_ids(self):
+        out = os.path.join(self.tmp, "o")
+        a = os.path.join(MODELS, "cube.stl")
+        b = os.path.join(self.tmp, "shifted.stl")
+        text = slurp(a)
+        text = re.sub(r"vertex (\S+)", lambda m: "vertex %r" % (float(m.group(1)) + 2.5), text)
+        spit(b, text)
+        rc, _, err = run("mesh", a, b, "--cells", "8000", "-o", out, "-q")
+        self.assertEqual(rc, 0, err)
+        ids = {l.split()[3] for l in slurp(os.path.join(out, "cells.txt")).splitlines()[5:]}
+        self.assertEqual(ids, {"1", "2"})
+        rc, _, err = run("mesh", a, a, "--cells", "8000", "-o", out, "-q")
+        self.assertEqual(rc, 3, err)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
