@@ -61,7 +61,9 @@ add_executable(cutcell src/cli/main.cpp src/cli/mesh_command.cpp)
 target_include_directories(cutcell PRIVATE src)
 target_link_libraries(cutcell PRIVATE cutcell_lib Boost::program_options)
 
-include(CTest)
-if(BUILD_TESTING)
+# Our own switch: CGAL's package configuration sets BUILD_TESTING off in the cache.
+option(CUTCELL_TESTS "Build the test suite" ON)
+if(CUTCELL_TESTS)
+  enable_testing()
   add_subdirectory(test)
 endif()
