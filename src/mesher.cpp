@@ -1,5 +1,7 @@
 #include <cutcell/error.hpp>
+#include <cutcell/clip.hpp>
 #include <cutcell/mesher.hpp>
+#include <cutcell/parallel.hpp>
 
 #include "geometry/predicates.hpp"
 
@@ -77,8 +79,9 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
   return bodies;
 }
 
-MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter) {
+MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads) {
   MeshResult r;
+  r.threads = threads = resolve_threads(threads);
   StageClock clock(r, reporter);
   r.bodies = std::move(bodies);
   clock.run("validate", [&] {
@@ -87,6 +90,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
     if (r.bodies.size() > 1) geometry::check_bodies_disjoint(r.bodies);
     return 0;
   });
+  for (auto& b : r.bodies) mesh::prepare_normal_signs(b.mesh, threads);
   for (const auto& c : r.checks) r.mesh_volume += c.volume;
   Vec3 lo, hi;
   model_bounds(r.bodies, lo, hi);
@@ -94,18 +98,18 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
   const Grid& g = r.grid;
   r.type.assign(g.cell_count(), CellType::Outer);
   r.body.assign(g.cell_count(), 0);
-  auto& stats = geometry::predicate_stats();
-  const auto exact0 = stats.exact.load(), filtered0 = stats.filtered.load();
+  const auto before = geometry::predicate_counts();
   for (const auto& b : r.bodies) {
     // (body, grid) -> (crossings on every grid line)
-    const auto crossings = clock.run("sections", [&] { return mesh::compute_crossings(g, b); });
+    const auto crossings = clock.run("sections", [&] { return mesh::compute_crossings(g, b, threads); });
     // (crossings) -> (inner cells)
     clock.run("classify", [&] { classify_by_lines(g, crossings, std::uint16_t(b.id), r); return 0; });
     // (body, crossings) -> (cut cells: body faces and fractions)
-    r.cells.push_back(clock.run("clip", [&] { return mesh::compute_body_cells(g, b, crossings); }));
+    r.cells.push_back(clock.run("clip", [&] { return mesh::compute_body_cells(g, b, crossings, threads); }));
   }
-  r.exact_predicates = stats.exact.load() - exact0;
-  r.filtered_predicates = stats.filtered.load() - filtered0;
+  const auto after = geometry::predicate_counts();
+  r.exact_predicates = after.exact - before.exact;
+  r.filtered_predicates = after.filtered - before.filtered;
   // Cut-cell records override the line classification; a cell cut by two bodies keeps the
   // body holding more of it.
   std::vector<double> best_vf;
@@ -142,7 +146,7 @@ MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter) {
   const auto t0 = std::chrono::steady_clock::now();
   auto bodies = read_bodies(options.inputs, reporter);
   const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  MeshResult r = mesh_bodies(std::move(bodies), options.grid, reporter);
+  MeshResult r = mesh_bodies(std::move(bodies), options.grid, reporter, options.threads);
   r.timings.insert(r.timings.begin(), {"read", read_seconds});
   return r;
 }

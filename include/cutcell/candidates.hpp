@@ -19,6 +19,6 @@ struct CellTriangle {
 };
 
 // Sorted by cell, then triangle, without repeats.
-std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh);
+std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads);
 
 }  // namespace cutcell::mesh

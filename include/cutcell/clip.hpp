@@ -36,11 +36,16 @@ struct ClippedPolygon {
 struct TriangleView {
   std::array<const Vec3*, 3> corner;
   std::array<std::uint32_t, 3> vertex_id;
+  std::array<std::int8_t, 3> normal_sign;
+  // The mesh must have its normal signs (prepare_normal_signs).
   static TriangleView of(const TriangleMesh& mesh, std::uint32_t t) {
     const Tri& tri = mesh.triangles[t];
-    return {{&mesh.vertices[tri[0]], &mesh.vertices[tri[1]], &mesh.vertices[tri[2]]}, {tri[0], tri[1], tri[2]}};
+    return {{&mesh.vertices[tri[0]], &mesh.vertices[tri[1]], &mesh.vertices[tri[2]]}, {tri[0], tri[1], tri[2]}, mesh.normal_sign[t]};
   }
 };
+
+// Fills mesh.normal_sign (after any re-orientation of the mesh).
+void prepare_normal_signs(TriangleMesh& mesh, int threads);
 
 // Constructions shared by clipping and the line walk (one function, so one value per point).
 Vec3 edge_point(const TriangleView& t, int edge, int a, double A);

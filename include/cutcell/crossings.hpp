@@ -13,7 +13,7 @@ struct Crossing {
   std::int64_t interval;  // edge index along the line: plane[d][interval] <= t < plane[d][interval+1]
   double t;               // coordinate along the line
   std::int8_t sign;       // +1 entering the solid when moving along +d, -1 leaving
-  std::int8_t winding_before;  // inside state just before this crossing (0 or 1)
+  std::int8_t winding_before;  // inside state (0 or 1) of the node that starts this edge
 };
 
 // Crossings of all lines along one axis, in CSR form: line l owns crossings[offset[l], offset[l+1]).
@@ -34,6 +34,6 @@ struct Crossings {
 // Finds the crossings of every grid line with the body's triangles (triangle-based: each triangle
 // visits only the lines that pierce it). Throws Error(Geometry) when a line walk finds the inside
 // state leaving {0, 1} (nested shells oriented alike, or overlapping parts of one body).
-Crossings compute_crossings(const Grid& grid, const Body& body);
+Crossings compute_crossings(const Grid& grid, const Body& body, int threads);
 
 }  // namespace cutcell::mesh

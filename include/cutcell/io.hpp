@@ -21,6 +21,8 @@ struct TriangleMesh {
   std::vector<Vec3> vertices;
   std::vector<Tri> triangles;
   std::vector<std::uint32_t> facet;  // 1-based facet number in the source file of each triangle
+  // Exact signs of each triangle's normal components (derived; filled by prepare_normal_signs).
+  std::vector<std::array<std::int8_t, 3>> normal_sign;
 };
 
 struct Body {

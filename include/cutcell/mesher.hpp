@@ -16,7 +16,7 @@ namespace cutcell {
 struct MeshOptions {
   std::vector<std::string> inputs;
   GridRequest grid;
-  int threads = 0;  // accepted; the stages run on one thread for now
+  int threads = 0;  // 0: all cores; results are bit-identical for any count
 };
 
 struct Reporter {
@@ -45,12 +45,13 @@ struct MeshResult {
   double max_closure = 0;      // largest |sum A n + sum S| / h^2 over cut cells
   std::uint64_t exact_predicates = 0, filtered_predicates = 0;
   std::vector<StageTime> timings;
+  int threads = 1;
 };
 
 // Reads and validates the inputs (one body per file, or per solid block of an ASCII STL).
 std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter);
 // Meshes bodies that are already read and validated.
-MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter);
+MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads = 0);
 // Both, with the validation (topology, self-intersections, bodies disjoint).
 MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter);
 

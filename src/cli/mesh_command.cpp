@@ -29,7 +29,7 @@ po::options_description mesh_options() {
       ("dims", po::value<std::string>(), "cells per axis NX,NY,NZ (with --dx); default: enough to cover the model plus padding")
       ("output,o", po::value<std::string>()->default_value("cutcell-out"), "output folder (created if missing)")
       ("precision", po::value<std::string>()->default_value("6"), "digits after the decimal point in cells.txt")
-      ("threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores (accepted; stages run on one thread for now)")
+      ("threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores; results are identical for any count")
       ("verify-exact", po::value<std::string>()->implicit_value("on"), "check the fast path against the exact path (not implemented yet: refused)")
       ("quiet,q", "no progress messages (warnings and errors are still printed)");
   return o;

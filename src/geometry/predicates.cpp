@@ -2,6 +2,7 @@
 
 #include <gmpxx.h>
 
+#include <atomic>
 #include <cfloat>
 
 namespace cutcell::geometry {
@@ -38,10 +39,20 @@ int first_nonzero(int s0, int s1, int s2 = 0) { return s0 ? s0 : (s1 ? s1 : s2);
 
 }  // namespace
 
-PredicateStats& predicate_stats() {
-  static PredicateStats stats;  // process-wide counters only: no behaviour depends on them
-  return stats;
-}
+namespace {
+// Process-wide tallies only: no behaviour depends on them.
+std::atomic<std::uint64_t> g_filtered{0}, g_exact{0};
+struct ThreadCounts {
+  std::uint64_t filtered = 0, exact = 0;
+  ~ThreadCounts() {
+    g_filtered += filtered;
+    g_exact += exact;
+  }
+};
+thread_local ThreadCounts t_counts;
+}  // namespace
+
+PredicateCounts predicate_counts() { return {g_filtered.load() + t_counts.filtered, g_exact.load() + t_counts.exact}; }
 
 int orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
   const double left = (bx - ax) * (cy - ay);
@@ -49,10 +60,10 @@ int orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
   const double det = left - right;
   const double sum = std::abs(left) + std::abs(right);
   if (std::abs(det) > kOrient2dBound * sum && sum > kTiny) {
-    predicate_stats().filtered.fetch_add(1, std::memory_order_relaxed);
+    ++t_counts.filtered;
     return sign_of(det);
   }
-  predicate_stats().exact.fetch_add(1, std::memory_order_relaxed);
+  ++t_counts.exact;
   return orient2d_exact(ax, ay, bx, by, cx, cy);
 }
 
@@ -64,10 +75,10 @@ int orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
                       (std::abs(u[2] * v[0]) + std::abs(u[0] * v[2])) * std::abs(w[1]) +
                       (std::abs(u[0] * v[1]) + std::abs(u[1] * v[0])) * std::abs(w[2]);
   if (std::abs(det) > kOrient3dBound * perm && perm > kTiny) {
-    predicate_stats().filtered.fetch_add(1, std::memory_order_relaxed);
+    ++t_counts.filtered;
     return sign_of(det);
   }
-  predicate_stats().exact.fetch_add(1, std::memory_order_relaxed);
+  ++t_counts.exact;
   return orient3d_exact(a, b, c, d);
 }
 
@@ -80,8 +91,14 @@ int edge_point_side(const Vec3& v0, const Vec3& v1, int a, double A, int c, doub
   return n * sa;
 }
 
-int line_point_side(const Vec3& p0, const Vec3& p1, const Vec3& p2, int a, double A, int b, double B,
-                    double C) {
+std::array<std::int8_t, 3> normal_signs(const Vec3& p0, const Vec3& p1, const Vec3& p2) {
+  return {std::int8_t(orient2d(p0[1], p0[2], p1[1], p1[2], p2[1], p2[2])),
+          std::int8_t(orient2d(p0[2], p0[0], p1[2], p1[0], p2[2], p2[0])),
+          std::int8_t(orient2d(p0[0], p0[1], p1[0], p1[1], p2[0], p2[1]))};
+}
+
+int line_point_side(const Vec3& p0, const Vec3& p1, const Vec3& p2, const std::array<std::int8_t, 3>& ns, int a,
+                    double A, int b, double B, double C) {
   const int c = 3 - a - b;
   Vec3 node;
   node[a] = A;
@@ -89,20 +106,14 @@ int line_point_side(const Vec3& p0, const Vec3& p1, const Vec3& p2, int a, doubl
   node[c] = C;
   // D' = n.(node' - p0) = D0 - n_x e - n_y e^2 - n_z e^3, and node' - P' = (C' - P_c) e_c.
   int d = orient3d(p0, p1, p2, node);
-  const int c1 = next_axis(c), c2 = next_axis(c1);
-  const int nc = orient2d(p0[c1], p0[c2], p1[c1], p1[c2], p2[c1], p2[c2]);
-  if (d == 0) {
-    const int nx = orient2d(p0[1], p0[2], p1[1], p1[2], p2[1], p2[2]);
-    const int ny = orient2d(p0[2], p0[0], p1[2], p1[0], p2[2], p2[0]);
-    const int nz = orient2d(p0[0], p0[1], p1[0], p1[1], p2[0], p2[1]);
-    d = -first_nonzero(nx, ny, nz);
-  }
-  return -d * nc;
+  if (d == 0) d = -first_nonzero(ns[0], ns[1], ns[2]);
+  return -d * ns[c];
 }
 
-int line_pierces_triangle(const Vec3& p0, const Vec3& p1, const Vec3& p2, int d, double B, double C) {
+int line_pierces_triangle(const Vec3& p0, const Vec3& p1, const Vec3& p2, const std::array<std::int8_t, 3>& ns, int d,
+                          double B, double C) {
   const int u = next_axis(d), v = next_axis(u);
-  const int area = orient2d(p0[u], p0[v], p1[u], p1[v], p2[u], p2[v]);
+  const int area = ns[d];
   if (area == 0) return 0;  // the triangle is parallel to the line
   const Vec3* p[3] = {&p0, &p1, &p2};
   for (int e = 0; e < 3; ++e) {

@@ -5,16 +5,16 @@
 // error bounds) with an exact GMP rational fallback; inputs are doubles, so the fallback is exact.
 #include <cutcell/notation.hpp>
 
-#include <atomic>
 
 namespace cutcell::geometry {
 
-// How often the exact fallback ran (for summary.json); relaxed counters, no ordering needed.
-struct PredicateStats {
-  std::atomic<std::uint64_t> filtered{0};
-  std::atomic<std::uint64_t> exact{0};
+// How often the filter decided and how often the exact fallback ran (for summary.json). Counted
+// per thread (a shared atomic in this hot path would stop two threads from scaling) and summed
+// when a worker thread ends; the total covers the calling thread and every finished worker.
+struct PredicateCounts {
+  std::uint64_t filtered = 0, exact = 0;
 };
-PredicateStats& predicate_stats();
+PredicateCounts predicate_counts();
 
 // sign((b-a) x (c-a)) for 2D points given as (x, y) pairs: +1 counter-clockwise, 0 collinear.
 int orient2d(double ax, double ay, double bx, double by, double cx, double cy);
@@ -28,13 +28,19 @@ inline int corner_side(double coord, double Q) { return coord >= Q ? 1 : -1; }
 // v0 and v1 lie on opposite sides of that plane and c != a.
 int edge_point_side(const Vec3& v0, const Vec3& v1, int a, double A, int c, double C);
 
+// Exact signs of the components of the normal (p1-p0) x (p2-p0); computed once per triangle,
+// since triangles parallel to an axis make these exactly zero, which only the exact stage decides.
+std::array<std::int8_t, 3> normal_signs(const Vec3& p0, const Vec3& p1, const Vec3& p2);
+
 // Sign of (P_c - C') for P = plane of triangle (p0,p1,p2) intersected with the perturbed grid
 // line (a = A', b = B'), a != b, c the third axis. The line must not be parallel to the triangle.
-int line_point_side(const Vec3& p0, const Vec3& p1, const Vec3& p2, int a, double A, int b, double B,
-                    double C);
+// `ns` are the triangle's normal_signs.
+int line_point_side(const Vec3& p0, const Vec3& p1, const Vec3& p2, const std::array<std::int8_t, 3>& ns, int a,
+                    double A, int b, double B, double C);
 
 // Whether the perturbed grid line along axis d at (d1 = B', d2 = C'), d1 = d+1, d2 = d+2, pierces
 // triangle (p0,p1,p2). Returns 0 when it misses, else the sign of the triangle normal's d component.
-int line_pierces_triangle(const Vec3& p0, const Vec3& p1, const Vec3& p2, int d, double B, double C);
+int line_pierces_triangle(const Vec3& p0, const Vec3& p1, const Vec3& p2, const std::array<std::int8_t, 3>& ns, int d,
+                          double B, double C);
 
 }  // namespace cutcell::geometry

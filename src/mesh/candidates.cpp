@@ -1,4 +1,5 @@
 #include <cutcell/candidates.hpp>
+#include <cutcell/parallel.hpp>
 
 #include <algorithm>
 
@@ -8,13 +9,15 @@ namespace {
 struct Scanner {
   const Grid& grid;
   Vec3 tol;  // margin per axis: far above the round-off of a constructed section point
-  std::vector<CellTriangle>& out;
+  std::vector<std::uint64_t>& out;  // (cell << 32) | triangle
 
   std::int64_t clamp_cell(int a, std::int64_t i) const { return std::clamp<std::int64_t>(i, 0, grid.dims[a] - 1); }
   std::int64_t lo_cell(int a, double x) const { return clamp_cell(a, grid.cell_of(a, x - tol[a])); }
   std::int64_t hi_cell(int a, double x) const { return clamp_cell(a, grid.cell_of(a, x + tol[a])); }
 
-  void push(std::array<std::int64_t, 3> c, std::uint32_t t) { out.push_back({grid.cell_id(c[0], c[1], c[2]), t}); }
+  std::vector<CellId> cells;  // of the triangle being scanned
+
+  void push(std::array<std::int64_t, 3> c, std::uint32_t) { cells.push_back(grid.cell_id(c[0], c[1], c[2])); }
 
   // Section segment s0-s1 on plane p of axis a: mark the cells on both sides of every face the
   // segment may pass through.
@@ -46,6 +49,14 @@ struct Scanner {
   }
 
   void scan_triangle(const TriangleMesh& mesh, std::uint32_t t) {
+    cells.clear();
+    scan_cells(mesh, t);
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    for (CellId c : cells) out.push_back((std::uint64_t(c) << 32) | t);
+  }
+
+  void scan_cells(const TriangleMesh& mesh, std::uint32_t t) {
     const Tri& tri = mesh.triangles[t];
     const Vec3* v[3] = {&mesh.vertices[tri[0]], &mesh.vertices[tri[1]], &mesh.vertices[tri[2]]};
     for (int k = 0; k < 3; ++k)
@@ -73,17 +84,49 @@ struct Scanner {
   }
 };
 
+// LSD radix sort, 16-bit digits; passes whose digit is the same for every key are skipped.
+void radix_sort(std::vector<std::uint64_t>& keys) {
+  std::uint64_t all_or = 0, all_and = ~std::uint64_t(0);
+  for (auto k : keys) all_or |= k, all_and &= k;
+  std::vector<std::uint64_t> tmp(keys.size());
+  std::vector<std::size_t> count(1 << 16);
+  for (int shift = 0; shift < 64; shift += 16) {
+    if ((((all_or ^ all_and) >> shift) & 0xFFFF) == 0) continue;
+    std::fill(count.begin(), count.end(), 0);
+    for (auto k : keys) ++count[(k >> shift) & 0xFFFF];
+    std::size_t sum = 0;
+    for (auto& c : count) {
+      const std::size_t n = c;
+      c = sum;
+      sum += n;
+    }
+    for (auto k : keys) tmp[count[(k >> shift) & 0xFFFF]++] = k;
+    keys.swap(tmp);
+  }
+}
+
 }  // namespace
 
-std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh) {
-  std::vector<CellTriangle> out;
+std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads) {
   Vec3 tol;
   for (int a = 0; a < 3; ++a)
     tol[a] = 1e-6 * grid.spacing[a] + 1e-13 * (std::abs(grid.plane[a].front()) + std::abs(grid.plane[a].back()));
-  Scanner scanner{grid, tol, out};
-  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) scanner.scan_triangle(mesh, t);
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
+  const auto bounds = chunk_bounds(mesh.triangles.size(), 4096);
+  std::vector<std::vector<std::uint64_t>> parts(bounds.size() - 1);
+  parallel_for(parts.size(), threads, [&](std::size_t c) {
+    Scanner scanner{grid, tol, parts[c], {}};
+    for (std::size_t t = bounds[c]; t < bounds[c + 1]; ++t) scanner.scan_triangle(mesh, std::uint32_t(t));
+  });
+  // Each (cell, triangle) pair is unique already (triangles dedupe their own cells), so one radix
+  // sort of the packed keys orders them by cell, then triangle.
+  std::size_t total = 0;
+  for (const auto& p : parts) total += p.size();
+  std::vector<std::uint64_t> keys;
+  keys.reserve(total);
+  for (auto& p : parts) keys.insert(keys.end(), p.begin(), p.end()), std::vector<std::uint64_t>().swap(p);
+  radix_sort(keys);
+  std::vector<CellTriangle> out(keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) out[i] = {CellId(keys[i] >> 32), std::uint32_t(keys[i])};
   return out;
 }
 

@@ -1,4 +1,5 @@
 #include <cutcell/clip.hpp>
+#include <cutcell/parallel.hpp>
 
 #include "geometry/predicates.hpp"
 
@@ -30,7 +31,7 @@ int side_of(const TriangleView& t, const ClipVertex& v, int q, double Q) {
     case ClipVertex::kLine:
       if (v.axis1 == q) return compare_planes(v.value1, Q);
       if (v.axis2 == q) return compare_planes(v.value2, Q);
-      return g::line_point_side(*t.corner[0], *t.corner[1], *t.corner[2], v.axis1, v.value1, v.axis2, v.value2, Q);
+      return g::line_point_side(*t.corner[0], *t.corner[1], *t.corner[2], t.normal_sign, v.axis1, v.value1, v.axis2, v.value2, Q);
   }
   return 0;
 }
@@ -83,6 +84,17 @@ void clip_by_plane(const TriangleView& t, const ClippedPolygon& in, int q, doubl
 }
 
 }  // namespace
+
+void prepare_normal_signs(TriangleMesh& mesh, int threads) {
+  mesh.normal_sign.resize(mesh.triangles.size());
+  const auto bounds = chunk_bounds(mesh.triangles.size(), 1 << 14);
+  parallel_for(bounds.size() - 1, threads, [&](std::size_t c) {
+    for (std::size_t t = bounds[c]; t < bounds[c + 1]; ++t) {
+      const Tri& tri = mesh.triangles[t];
+      mesh.normal_sign[t] = g::normal_signs(mesh.vertices[tri[0]], mesh.vertices[tri[1]], mesh.vertices[tri[2]]);
+    }
+  });
+}
 
 Vec3 edge_point(const TriangleView& t, int edge, int a, double A) {
   auto [e0, e1] = canonical_edge(t, edge);

@@ -1,6 +1,7 @@
 #include <cutcell/clip.hpp>
 #include <cutcell/crossings.hpp>
 #include <cutcell/error.hpp>
+#include <cutcell/parallel.hpp>
 
 #include "geometry/predicates.hpp"
 
@@ -31,17 +32,17 @@ std::int64_t crossing_interval(const Grid& grid, const TriangleView& t, int d, d
     int a = u, b = v;
     double A = B, Bv = C;
     if (b < a) std::swap(a, b), std::swap(A, Bv);
-    return g::line_point_side(*t.corner[0], *t.corner[1], *t.corner[2], a, A, b, Bv, plane[node]) > 0;
+    return g::line_point_side(*t.corner[0], *t.corner[1], *t.corner[2], t.normal_sign, a, A, b, Bv, plane[node]) > 0;
   };
   while (m > 0 && !after(m)) --m;
   while (m < last && after(m + 1)) ++m;
   return m;
 }
 
-void collect_axis(const Grid& grid, const Body& body, int d, std::vector<RawCrossing>& out) {
+void collect_axis(const Grid& grid, const Body& body, int d, std::size_t t_begin, std::size_t t_end, std::vector<RawCrossing>& out) {
   const int u = next_axis(d), v = next_axis(u);
   const auto& mesh = body.mesh;
-  for (std::uint32_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+  for (std::uint32_t ti = std::uint32_t(t_begin); ti < t_end; ++ti) {
     const TriangleView t = TriangleView::of(mesh, ti);
     double ulo = (*t.corner[0])[u], uhi = ulo, vlo = (*t.corner[0])[v], vhi = vlo;
     for (int c = 1; c < 3; ++c) {
@@ -56,7 +57,7 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::vector<RawCros
     for (std::int64_t k = k0; k <= k1 && k <= grid.dims[v]; ++k)
       for (std::int64_t j = j0; j <= j1 && j <= grid.dims[u]; ++j) {
         const double B = grid.plane[u][j], C = grid.plane[v][k];
-        const int s = g::line_pierces_triangle(*t.corner[0], *t.corner[1], *t.corner[2], d, B, C);
+        const int s = g::line_pierces_triangle(*t.corner[0], *t.corner[1], *t.corner[2], t.normal_sign, d, B, C);
         if (s == 0) continue;
         int a = u, b = v;
         double A = B, Bv = C;
@@ -70,25 +71,47 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::vector<RawCros
   }
 }
 
-LineCrossings build_axis(const Grid& grid, const Body& body, int d) {
-  std::vector<RawCrossing> raw;
-  collect_axis(grid, body, d, raw);
-  std::sort(raw.begin(), raw.end(), [](const RawCrossing& x, const RawCrossing& y) {
-    return std::tie(x.line, x.c.interval, x.c.t, x.c.sign) < std::tie(y.line, y.c.interval, y.c.t, y.c.sign);
-  });
+LineCrossings build_axis(const Grid& grid, const Body& body, int d, int threads) {
+  const auto bounds = chunk_bounds(body.mesh.triangles.size(), 4096);
+  std::vector<std::vector<RawCrossing>> parts(bounds.size() - 1);
+  parallel_for(parts.size(), threads, [&](std::size_t c) { collect_axis(grid, body, d, bounds[c], bounds[c + 1], parts[c]); });
+  // Counting sort by line into CSR, then each line's few crossings by (interval, t).
   LineCrossings lc;
   lc.axis = d;
   lc.offset.assign(grid.line_count(d) + 1, 0);
-  lc.crossings.reserve(raw.size());
-  for (const auto& r : raw) ++lc.offset[r.line + 1];
+  std::size_t total = 0;
+  for (const auto& part : parts) {
+    total += part.size();
+    for (const auto& r : part) ++lc.offset[r.line + 1];
+  }
   for (std::size_t l = 1; l < lc.offset.size(); ++l) lc.offset[l] += lc.offset[l - 1];
-  for (const auto& r : raw) lc.crossings.push_back(r.c);
-  // Walk each line: the inside state must stay 0 or 1 and end outside.
+  lc.crossings.resize(total);
+  {
+    std::vector<std::int64_t> fill(lc.offset.begin(), lc.offset.end() - 1);
+    for (const auto& part : parts)
+      for (const auto& r : part) lc.crossings[fill[r.line]++] = r.c;
+  }
+  parts.clear();
+  const auto line_bounds = chunk_bounds(lc.offset.size() - 1, 1 << 14);
+  parallel_for(line_bounds.size() - 1, threads, [&](std::size_t c) {
+    for (std::size_t l = line_bounds[c]; l < line_bounds[c + 1]; ++l)
+      std::sort(lc.crossings.begin() + lc.offset[l], lc.crossings.begin() + lc.offset[l + 1], [](const Crossing& x, const Crossing& y) {
+        return std::tie(x.interval, x.t, x.sign) < std::tie(y.interval, y.t, y.sign);
+      });
+  });
+  // Walk each line: the inside state at every node must be 0 or 1, and the line ends outside.
+  // Within one edge the order of crossings changes nothing (lengths are sums), so rounded t that
+  // tie or cross at a degenerate spot cannot break the walk.
   for (std::int64_t l = 0; l + 1 < std::int64_t(lc.offset.size()); ++l) {
     int w = 0;
-    for (std::int64_t c = lc.offset[l]; c < lc.offset[l + 1]; ++c) {
-      lc.crossings[c].winding_before = std::int8_t(w);
-      w += lc.crossings[c].sign;
+    for (std::int64_t c = lc.offset[l]; c < lc.offset[l + 1];) {
+      std::int64_t e = c;
+      int change = 0;
+      for (; e < lc.offset[l + 1] && lc.crossings[e].interval == lc.crossings[c].interval; ++e) {
+        lc.crossings[e].winding_before = std::int8_t(w);
+        change += lc.crossings[e].sign;
+      }
+      w += change;
       if (w < 0 || w > 1) {
         const std::int64_t n1 = l % (grid.dims[next_axis(d)] + 1), n2 = l / (grid.dims[next_axis(d)] + 1);
         fail(ErrorKind::Geometry, body.source + ": shells of the body overlap or are nested with the same orientation "
@@ -96,6 +119,7 @@ LineCrossings build_axis(const Grid& grid, const Body& body, int d) {
                                   " at nodes " + std::to_string(n1) + "," + std::to_string(n2) +
                                   "); a cavity must be oriented inward, overlapping parts must be separate bodies");
       }
+      c = e;
     }
     if (w != 0) fail(ErrorKind::Internal, body.source + ": a grid line ends inside the solid; please report this model");
   }
@@ -104,9 +128,9 @@ LineCrossings build_axis(const Grid& grid, const Body& body, int d) {
 
 }  // namespace
 
-Crossings compute_crossings(const Grid& grid, const Body& body) {
+Crossings compute_crossings(const Grid& grid, const Body& body, int threads) {
   Crossings c;
-  for (int d = 0; d < 3; ++d) c.lines[d] = build_axis(grid, body, d);
+  for (int d = 0; d < 3; ++d) c.lines[d] = build_axis(grid, body, d, threads);
   return c;
 }
 

@@ -1,11 +1,13 @@
 #include <cutcell/candidates.hpp>
 #include <cutcell/clip.hpp>
 #include <cutcell/fractions.hpp>
+#include <cutcell/parallel.hpp>
 
 #include "geometry/predicates.hpp"
 
 #include <algorithm>
 #include <cstdint>
+#include <iterator>
 
 namespace cutcell::mesh {
 namespace {
@@ -23,6 +25,7 @@ struct Piece {
   BodyFace face;
   double p_dot_s;   // p . S in the local frame of `cell`
   bool on_face;     // lies in a face plane of its cell
+  bool moved;       // handed to the lower neighbour by the wall rule
 };
 
 // Axis a for which the whole triangle lies in plane a = value (-1 if none).
@@ -32,87 +35,149 @@ int coplanar_axis(const TriangleView& t, const std::array<double, 3>& low) {
   return -1;
 }
 
-int normal_sign(const TriangleView& t, int a) {
-  const int b = next_axis(a), c = next_axis(b);
-  return geometry::orient2d((*t.corner[0])[b], (*t.corner[0])[c], (*t.corner[1])[b], (*t.corner[1])[c],
-                            (*t.corner[2])[b], (*t.corner[2])[c]);
-}
+// What one chunk of candidate cells produced in the clip phase.
+struct ClipChunk {
+  std::vector<Piece> pieces;
+  std::vector<LowFaces> lows;
+  std::vector<Vec3> points;
+};
+
+// A cell that gets a record: its pieces (after the wall rule) are pieces[begin, end).
+struct RecordSpan {
+  CellId cell;
+  std::size_t begin, end;
+};
+
+struct FinishChunk {
+  std::vector<CutCell> cells;
+  std::vector<BodyFace> faces;
+};
 
 class CellBuilder {
  public:
   CellBuilder(const Grid& grid, const Body& body, const Crossings& crossings)
       : grid_(grid), body_(body), crossings_(crossings), stride_{1, grid.dims[0], grid.dims[0] * grid.dims[1]} {}
 
-  BodyCells build() {
+  BodyCells build(int threads) {
+    BodyCells out;
+    out.body = body_.id;
     // (triangles) -> (cell, triangle) candidates
-    const auto candidates = find_candidates(grid_, body_.mesh);
-    out_.body = body_.id;
-    out_.candidates = candidates.size();
-    // (candidates) -> (pieces, low-face sums)
-    for (std::size_t b = 0; b < candidates.size();) {
-      std::size_t e = b;
-      while (e < candidates.size() && candidates[e].cell == candidates[b].cell) ++e;
-      clip_cell(candidates, b, e);
-      b = e;
+    const auto candidates = find_candidates(grid_, body_.mesh, threads);
+    out.candidates = candidates.size();
+    // (candidates) -> (pieces, low-face sums), in chunks that end where a cell ends
+    std::vector<std::size_t> bounds{0};
+    for (std::size_t i = kGrain; i < candidates.size(); i += kGrain) {
+      while (i < candidates.size() && candidates[i].cell == candidates[i - 1].cell) ++i;
+      if (i < candidates.size()) bounds.push_back(i);
     }
-    std::stable_sort(pieces_.begin(), pieces_.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
+    bounds.push_back(candidates.size());
+    std::vector<ClipChunk> clipped(bounds.size() - 1);
+    parallel_for(clipped.size(), threads, [&](std::size_t c) {
+      ClippedPolygon poly, scratch;
+      for (std::size_t b = bounds[c]; b < bounds[c + 1];) {
+        std::size_t e = b;
+        while (e < bounds[c + 1] && candidates[e].cell == candidates[b].cell) ++e;
+        clip_cell(candidates, b, e, clipped[c], poly, scratch);
+        b = e;
+      }
+    });
+    std::size_t n_points = 0, n_pieces = 0;
+    for (const auto& chunk : clipped) n_points += chunk.points.size(), n_pieces += chunk.pieces.size();
+    out.points.reserve(n_points);
+    pieces_.reserve(n_pieces);
+    std::vector<Piece> moved;  // walls handed to the lower cell: few, and out of cell order
+    for (auto& chunk : clipped) {
+      const std::uint64_t offset = out.points.size();
+      out.points.insert(out.points.end(), chunk.points.begin(), chunk.points.end());
+      for (auto& p : chunk.pieces) {
+        p.face.first_point += offset;
+        (p.moved ? moved : pieces_).push_back(p);
+      }
+      lows_.insert(lows_.end(), chunk.lows.begin(), chunk.lows.end());
+      chunk = ClipChunk{};
+    }
+    if (!moved.empty()) {
+      std::stable_sort(moved.begin(), moved.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
+      std::vector<Piece> all;
+      all.reserve(pieces_.size() + moved.size());
+      std::merge(pieces_.begin(), pieces_.end(), moved.begin(), moved.end(), std::back_inserter(all),
+                 [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
+      pieces_.swap(all);
+    }
     // (pieces, low faces, crossings) -> (fractions). A cell whose pieces all moved away by the
     // wall rule still gets a record: its low node lies in the solid but the cell does not.
-    std::size_t p = 0, l = 0;
-    while (p < pieces_.size() || l < lows_.size()) {
+    std::vector<RecordSpan> spans;
+    for (std::size_t p = 0, l = 0; p < pieces_.size() || l < lows_.size();) {
       const CellId id = std::min(p < pieces_.size() ? pieces_[p].cell : INT64_MAX, l < lows_.size() ? lows_[l].cell : INT64_MAX);
       std::size_t e = p;
       while (e < pieces_.size() && pieces_[e].cell == id) ++e;
-      finish_cell(id, p, e);
+      spans.push_back({id, p, e});
       p = e;
       if (l < lows_.size() && lows_[l].cell == id) ++l;
     }
-    return std::move(out_);
+    const auto span_bounds = chunk_bounds(spans.size(), kGrain);
+    std::vector<FinishChunk> finished(span_bounds.size() - 1);
+    parallel_for(finished.size(), threads, [&](std::size_t c) {
+      for (std::size_t s = span_bounds[c]; s < span_bounds[c + 1]; ++s) finish_cell(spans[s], finished[c]);
+    });
+    for (auto& chunk : finished) {
+      const std::uint64_t offset = out.faces.size();
+      out.faces.insert(out.faces.end(), chunk.faces.begin(), chunk.faces.end());
+      for (auto& cell : chunk.cells) {
+        cell.first_face += offset;
+        out.cells.push_back(cell);
+      }
+    }
+    return out;
   }
 
  private:
-  void clip_cell(const std::vector<CellTriangle>& cand, std::size_t b, std::size_t e) {
+  static constexpr std::size_t kGrain = 2048;
+
+  void clip_cell(const std::vector<CellTriangle>& cand, std::size_t b, std::size_t e, ClipChunk& out,
+                 ClippedPolygon& poly, ClippedPolygon& scratch) const {
     const CellId id = cand[b].cell;
     const auto idx = grid_.cell_index(id);
-    const std::array<double, 3> low{grid_.plane[0][idx[0]], grid_.plane[1][idx[1]], grid_.plane[2][idx[2]]};
+    const Vec3 low{grid_.plane[0][idx[0]], grid_.plane[1][idx[1]], grid_.plane[2][idx[2]]};
     LowFaces lf{id};
     bool any = false;
     for (std::size_t c = b; c < e; ++c) {
       const std::uint32_t tri = cand[c].triangle;
       const TriangleView t = TriangleView::of(body_.mesh, tri);
-      if (!clip_triangle_to_cell(grid_, t, idx, poly_, scratch_)) continue;
+      if (!clip_triangle_to_cell(grid_, t, idx, poly, scratch)) continue;
       any = true;
-      Piece piece{id, BodyFace{id, tri, body_.mesh.facet[tri], out_.points.size(), std::uint32_t(poly_.vertices.size()), {}}, 0, false};
-      const std::size_t n = poly_.vertices.size();
+      Piece piece{id, BodyFace{id, tri, body_.mesh.facet[tri], out.points.size(), std::uint32_t(poly.vertices.size()), {}}, 0, false, false};
+      const std::size_t n = poly.vertices.size();
       Vec3 s{0, 0, 0};
       for (std::size_t k = 0; k < n; ++k) {
-        const Vec3 q0 = poly_.vertices[k].p - Vec3{low[0], low[1], low[2]};
-        const Vec3 q1 = poly_.vertices[(k + 1) % n].p - Vec3{low[0], low[1], low[2]};
+        const Vec3 q0 = poly.vertices[k].p - low;
+        const Vec3 q1 = poly.vertices[(k + 1) % n].p - low;
         s = s + 0.5 * cross(q0, q1);
-        const EdgeSupport& sup = poly_.supports[k];
+        const EdgeSupport& sup = poly.supports[k];
         if (sup.plane_axis >= 0 && sup.value == low[sup.plane_axis]) {
           const int a = sup.plane_axis, u = next_axis(a), v = next_axis(u);
           lf.green[a] += q0[u] * q1[v] - q0[v] * q1[u];
         }
-        out_.points.push_back(poly_.vertices[k].p);
+        out.points.push_back(poly.vertices[k].p);
       }
       piece.face.vector_area = s;
-      piece.p_dot_s = dot(poly_.vertices[0].p - Vec3{low[0], low[1], low[2]}, s);
-      const int wall_axis = coplanar_axis(t, low);
+      piece.p_dot_s = dot(poly.vertices[0].p - low, s);
+      const int wall_axis = coplanar_axis(t, {low[0], low[1], low[2]});
       if (wall_axis >= 0) {
         piece.on_face = true;
-        if (normal_sign(t, wall_axis) > 0) {
+        if (t.normal_sign[wall_axis] > 0) {
           // Wall rule: the solid is on the - side, so the polygon belongs to the lower cell and the
           // face's area fraction is what is strictly inside the solid.
           lf.wall[wall_axis] += s[wall_axis];
           piece.cell = id - stride_[wall_axis];
+          piece.moved = true;
           piece.face.cell = piece.cell;
           piece.p_dot_s += grid_.spacing[wall_axis] * s[wall_axis];
         }
       }
-      pieces_.push_back(piece);
+      out.pieces.push_back(piece);
     }
-    if (any) lows_.push_back(lf);
+    if (any) out.lows.push_back(lf);
   }
 
   // Inside area of the face on plane p of axis a, spanning cell (j, k) on axes (a+1, a+2).
@@ -135,19 +200,21 @@ class CellBuilder {
     return 0.5 * twice - wall;
   }
 
-  void finish_cell(CellId id, std::size_t b, std::size_t e) {
+  void finish_cell(const RecordSpan& span, FinishChunk& out) const {
+    const CellId id = span.cell;
+    const std::size_t b = span.begin, e = span.end;
     const auto idx = grid_.cell_index(id);
     const Vec3& h = grid_.spacing;
     CutCell cell;
     cell.cell = id;
-    cell.first_face = out_.faces.size();
+    cell.first_face = out.faces.size();
     cell.face_count = std::uint32_t(e - b);
     double three_v = 0;
     Vec3 closure{0, 0, 0};
     bool cut = false;
     for (std::size_t p = b; p < e; ++p) {
       const Piece& piece = pieces_[p];
-      out_.faces.push_back(piece.face);
+      out.faces.push_back(piece.face);
       three_v += piece.p_dot_s;
       closure = closure + piece.face.vector_area;
       const double face_scale = h[0] * h[1] + h[1] * h[2] + h[2] * h[0];
@@ -168,23 +235,21 @@ class CellBuilder {
     cell.closure = norm(closure) / std::cbrt(volume * volume);
     cell.cut = cut;
     if (!cut) cell.vf = cell.vf > 0.5 ? 1.0 : 0.0;
-    out_.cells.push_back(cell);
+    out.cells.push_back(cell);
   }
 
   const Grid& grid_;
   const Body& body_;
   const Crossings& crossings_;
   const std::array<std::int64_t, 3> stride_;
-  BodyCells out_;
-  std::vector<Piece> pieces_;
-  std::vector<LowFaces> lows_;  // sorted by cell: candidates come in cell order
-  ClippedPolygon poly_, scratch_;
+  std::vector<Piece> pieces_;   // all pieces, sorted by the cell they end in
+  std::vector<LowFaces> lows_;  // sorted by cell: chunks come in cell order
 };
 
 }  // namespace
 
-BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings) {
-  return CellBuilder(grid, body, crossings).build();
+BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings, int threads) {
+  return CellBuilder(grid, body, crossings).build(threads);
 }
 
 }  // namespace cutcell::mesh

@@ -83,7 +83,8 @@ Grid make_grid(const GridRequest& req, const Vec3& lo, const Vec3& hi) {
     }
     origin[a] = req.origin ? (*req.origin)[a] : 0.5 * (lo[a] + hi[a]) - 0.5 * double(dims[a]) * h;
   }
-  if (double(dims[0]) * double(dims[1]) * double(dims[2]) > 4e12)
+  // Cell ids are packed with a triangle index into 64 bits in the scan conversion: 2^31 cells.
+  if (double(dims[0]) * double(dims[1]) * double(dims[2]) >= 2147483648.0)
     fail(ErrorKind::Usage, "grid of " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) + " cells is too large");
   Grid g = grid_from(origin, {h, h, h}, dims);
   // Centring rounds: where the padding came out a hair under one cell, add a cell.

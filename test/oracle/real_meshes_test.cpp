@@ -22,6 +22,8 @@ struct RealCase {
   double h_fraction;  // cell size as a fraction of the largest bounding-box side
 };
 
+void PrintTo(const RealCase& c, std::ostream* os) { *os << c.file << " h=" << c.h_fraction; }
+
 class RealMeshes : public ::testing::TestWithParam<RealCase> {};
 
 TEST_P(RealMeshes, MatchTheExactOracle) {

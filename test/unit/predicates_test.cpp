@@ -19,8 +19,8 @@ TEST(Predicates, LinePierceIsDecidedByThePerturbationOnSharedEdges) {
   // Two triangles sharing the edge x = 0.5 (projected on (y, z) for lines along x... use d = 2).
   const Vec3 a{0, 0, 0}, b{1, 0, 0}, c{0.5, 1, 0}, d{0.5, -1, 0};
   // A line along z through (0.5, 0) lies on the shared edge a-b? It lies on edge a-b (y = 0).
-  const int s1 = line_pierces_triangle(a, b, c, 2, 0.5, 0.0);
-  const int s2 = line_pierces_triangle(b, a, d, 2, 0.5, 0.0);
+  const int s1 = line_pierces_triangle(a, b, c, normal_signs(a, b, c), 2, 0.5, 0.0);
+  const int s2 = line_pierces_triangle(b, a, d, normal_signs(b, a, d), 2, 0.5, 0.0);
   EXPECT_NE(std::abs(s1) + std::abs(s2), 0);
   EXPECT_EQ(std::abs(s1) + std::abs(s2), 1) << "exactly one of the two triangles owns the line";
 }

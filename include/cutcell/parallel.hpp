@@ -1,0 +1,90 @@
+#pragma once
+// Fork-join over index ranges. Work is cut into chunks whose boundaries do not depend on the
+// thread count, and every chunk writes only its own output, merged by the caller in chunk order:
+// results are bit-identical for any number of threads.
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <exception>
+#include <iterator>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace cutcell {
+
+inline int resolve_threads(int requested) {
+  if (requested > 0) return requested;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw ? int(hw) : 1;
+}
+
+// Calls fn(chunk) for chunk = 0..chunks-1 on up to `threads` threads. An exception thrown by a
+// chunk is rethrown here after all threads have stopped.
+template <class Fn>
+void parallel_for(std::size_t chunks, int threads, Fn&& fn) {
+  const std::size_t workers = std::min<std::size_t>(std::max(1, threads), chunks);
+  if (workers <= 1) {
+    for (std::size_t c = 0; c < chunks; ++c) fn(c);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::size_t error_chunk = chunks;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
+      try {
+        fn(c);
+      } catch (...) {
+        // Chunks below c were claimed before it and still finish, so the error reported is the
+        // one of the lowest failing chunk: the same message for any thread count.
+        std::lock_guard lock(error_mutex);
+        if (c < error_chunk) error = std::current_exception(), error_chunk = c;
+        next = chunks;
+      }
+    }
+  };
+  std::vector<std::jthread> pool;
+  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  pool.clear();
+  if (error) std::rethrow_exception(error);
+}
+
+// Splits [0, n) into chunks of about `grain` items (independent of the thread count).
+inline std::vector<std::size_t> chunk_bounds(std::size_t n, std::size_t grain) {
+  std::vector<std::size_t> b{0};
+  for (std::size_t s = grain; s < n; s += grain) b.push_back(s);
+  b.push_back(n);
+  return b;
+}
+
+// Sorts and deduplicates each chunk's vector, then merges them pairwise (in parallel), keeping
+// the result independent of the number of threads.
+template <class T>
+std::vector<T> sorted_union(std::vector<std::vector<T>> parts, int threads) {
+  if (parts.empty()) return {};
+  parallel_for(parts.size(), threads, [&](std::size_t c) {
+    std::sort(parts[c].begin(), parts[c].end());
+    parts[c].erase(std::unique(parts[c].begin(), parts[c].end()), parts[c].end());
+  });
+  while (parts.size() > 1) {
+    std::vector<std::vector<T>> next((parts.size() + 1) / 2);
+    parallel_for(next.size(), threads, [&](std::size_t c) {
+      if (2 * c + 1 == parts.size()) {
+        next[c] = std::move(parts[2 * c]);
+        return;
+      }
+      auto& a = parts[2 * c];
+      auto& b = parts[2 * c + 1];
+      next[c].reserve(a.size() + b.size());
+      std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(next[c]));
+      std::vector<T>().swap(a), std::vector<T>().swap(b);
+    });
+    parts = std::move(next);
+  }
+  return std::move(parts.front());
+}
+
+}  // namespace cutcell
