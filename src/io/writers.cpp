@@ -4,6 +4,7 @@
 #include "io/atomic_file.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <functional>
@@ -13,10 +14,35 @@ namespace cutcell::io {
 namespace fs = std::filesystem;
 namespace {
 
+// Binary output through a 1 MiB buffer: per-value ostream::write calls cost more than the data.
+class Sink {
+ public:
+  explicit Sink(std::ostream& o) : o_(o) { buf_.reserve(kSize); }
+  Sink(const Sink&) = delete;
+  ~Sink() { flush(); }
+  void bytes(const void* p, std::size_t n) {
+    if (buf_.size() + n > kSize) flush();
+    if (n >= kSize) {
+      o_.write(static_cast<const char*>(p), std::streamsize(n));
+      return;
+    }
+    buf_.insert(buf_.end(), static_cast<const char*>(p), static_cast<const char*>(p) + n);
+  }
+  void flush() {
+    o_.write(buf_.data(), std::streamsize(buf_.size()));
+    buf_.clear();
+  }
+
+ private:
+  static constexpr std::size_t kSize = 1 << 20;
+  std::ostream& o_;
+  std::vector<char> buf_;
+};
+
 template <class T>
-void put(std::ostream& o, const T& v) {
+void put(Sink& o, const T& v) {
   static_assert(std::is_trivially_copyable_v<T>);
-  o.write(reinterpret_cast<const char*>(&v), sizeof v);
+  o.bytes(&v, sizeof v);
 }
 
 // A record of one body in one cell, in (cell, body) order across bodies.
@@ -34,10 +60,9 @@ std::vector<RecordRef> records_in_cell_order(const MeshResult& r) {
   return refs;
 }
 
-std::string fixed(double v, int precision) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", precision, v);
-  return buf;
+std::string_view fixed(double v, int precision, char (&buf)[64]) {
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, precision);
+  return {buf, std::size_t(end - buf)};
 }
 
 std::string full(double v) {
@@ -57,8 +82,9 @@ void write_cells_txt(const MeshResult& r, const std::vector<RecordRef>& refs, in
     if (r.type[ref.cell] != CellType::Cut || !ref.rec->cut) continue;
     const auto idx = g.cell_index(ref.cell);
     o << idx[0] << " " << idx[1] << " " << idx[2] << " " << r.cells[ref.body_index].body;
-    for (double a : ref.rec->af) o << " " << fixed(a, precision);
-    o << " " << fixed(ref.rec->vf, precision) << "\n";
+    char buf[64];
+    for (double a : ref.rec->af) o << ' ' << fixed(a, precision, buf);
+    o << ' ' << fixed(ref.rec->vf, precision, buf) << '\n';
   }
 }
 
@@ -66,7 +92,7 @@ void write_cells_txt(const MeshResult& r, const std::vector<RecordRef>& refs, in
 struct AppendedArray {
   std::string xml;                       // DataArray element without offset
   std::uint64_t bytes;                   // payload size
-  std::function<void(std::ostream&)> write;
+  std::function<void(Sink&)> write;
 };
 
 std::string offsets_into(std::vector<AppendedArray>& arrays, std::vector<std::string>& elements) {
@@ -80,9 +106,12 @@ std::string offsets_into(std::vector<AppendedArray>& arrays, std::vector<std::st
 
 void write_appended(std::ostream& o, std::vector<AppendedArray>& arrays) {
   o << "  <AppendedData encoding=\"raw\">\n   _";
-  for (auto& a : arrays) {
-    put(o, a.bytes);
-    a.write(o);
+  {
+    Sink sink(o);
+    for (auto& a : arrays) {
+      put(sink, a.bytes);
+      a.write(sink);
+    }
   }
   o << "\n  </AppendedData>\n</VTKFile>\n";
 }
@@ -94,14 +123,14 @@ void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merge
   auto record_of = std::make_shared<std::vector<std::int32_t>>(n, -1);
   for (std::size_t i = 0; i < merged.size(); ++i) (*record_of)[merged[i].cell] = std::int32_t(i);
   std::vector<AppendedArray> arrays;
-  arrays.push_back({"        <DataArray type=\"UInt8\" Name=\"type\" NumberOfComponents=\"1\"", n, [&](std::ostream& s) {
-                      s.write(reinterpret_cast<const char*>(r.type.data()), std::streamsize(n));
+  arrays.push_back({"        <DataArray type=\"UInt8\" Name=\"type\" NumberOfComponents=\"1\"", n, [&](Sink& s) {
+                      s.bytes(r.type.data(), n);
                     }});
-  arrays.push_back({"        <DataArray type=\"UInt16\" Name=\"body\" NumberOfComponents=\"1\"", 2 * n, [&](std::ostream& s) {
-                      s.write(reinterpret_cast<const char*>(r.body.data()), std::streamsize(2 * n));
+  arrays.push_back({"        <DataArray type=\"UInt16\" Name=\"body\" NumberOfComponents=\"1\"", 2 * n, [&](Sink& s) {
+                      s.bytes(r.body.data(), 2 * n);
                     }});
   arrays.push_back({"        <DataArray type=\"Float64\" Name=\"volume_fraction\" NumberOfComponents=\"1\"", 8 * n,
-                    [&, record_of](std::ostream& s) {
+                    [&, record_of](Sink& s) {
                       for (std::uint64_t c = 0; c < n; ++c) {
                         const auto ri = (*record_of)[c];
                         double vf = ri >= 0 ? merged[ri].vf : (r.type[c] == CellType::Inner ? 1.0 : 0.0);
@@ -110,7 +139,7 @@ void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merge
                     }});
   const std::array<std::int64_t, 3> stride{1, g.dims[0], g.dims[0] * g.dims[1]};
   arrays.push_back({"        <DataArray type=\"Float64\" Name=\"area_fraction\" NumberOfComponents=\"6\"", 48 * n,
-                    [&, record_of, stride](std::ostream& s) {
+                    [&, record_of, stride](Sink& s) {
                       for (std::uint64_t c = 0; c < n; ++c) {
                         const auto ri = (*record_of)[c];
                         if (ri >= 0) {
@@ -154,32 +183,32 @@ void write_surface_vtp(const MeshResult& r, std::ostream& o) {
     for (const auto& f : bc.faces)
       if (drawable(f)) ++polys, points += f.point_count;
   std::vector<AppendedArray> point_arrays, cell_arrays, poly_arrays;
-  point_arrays.push_back({"        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"", 24 * points, [&](std::ostream& s) {
+  point_arrays.push_back({"        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"", 24 * points, [&](Sink& s) {
                             for (const auto& bc : r.cells)
                               for (const auto& f : bc.faces)
                                 if (drawable(f))
                                   for (std::uint32_t k = 0; k < f.point_count; ++k) put(s, bc.points[f.first_point + k]);
                           }});
-  poly_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"connectivity\"", 8 * points, [&](std::ostream& s) {
+  poly_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"connectivity\"", 8 * points, [&](Sink& s) {
                            for (std::int64_t i = 0; i < std::int64_t(points); ++i) put(s, i);
                          }});
-  poly_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"offsets\"", 8 * polys, [&](std::ostream& s) {
+  poly_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"offsets\"", 8 * polys, [&](Sink& s) {
                            std::int64_t off = 0;
                            for (const auto& bc : r.cells)
                              for (const auto& f : bc.faces)
                                if (drawable(f)) put(s, off += f.point_count);
                          }});
-  cell_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"cell\"", 8 * polys, [&](std::ostream& s) {
+  cell_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"cell\"", 8 * polys, [&](Sink& s) {
                            for (const auto& bc : r.cells)
                              for (const auto& f : bc.faces)
                                if (drawable(f)) put(s, std::int64_t(f.cell));
                          }});
-  cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"body\"", 4 * polys, [&](std::ostream& s) {
+  cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"body\"", 4 * polys, [&](Sink& s) {
                            for (const auto& bc : r.cells)
                              for (const auto& f : bc.faces)
                                if (drawable(f)) put(s, std::int32_t(bc.body));
                          }});
-  cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"facet\"", 4 * polys, [&](std::ostream& s) {
+  cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"facet\"", 4 * polys, [&](Sink& s) {
                            for (const auto& bc : r.cells)
                              for (const auto& f : bc.faces)
                                if (drawable(f)) put(s, std::int32_t(f.facet));
@@ -198,7 +227,8 @@ void write_surface_vtp(const MeshResult& r, std::ostream& o) {
   write_appended(o, all);
 }
 
-void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ostream& o) {
+void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ostream& out) {
+  Sink o(out);
   const Grid& g = r.grid;
   std::vector<std::uint64_t> face_base(r.cells.size()), point_base(r.cells.size());
   std::uint64_t faces = 0, points = 0;
@@ -206,7 +236,7 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
     face_base[b] = faces, point_base[b] = points;
     faces += r.cells[b].faces.size(), points += r.cells[b].points.size();
   }
-  o.write("CUTCELL1", 8);
+  o.bytes("CUTCELL1", 8);
   put(o, std::uint32_t(1));
   put(o, std::uint32_t(r.bodies.size()));
   for (double v : g.origin) put(o, v);
@@ -215,8 +245,8 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
   put(o, std::uint64_t(refs.size()));
   put(o, faces);
   put(o, points);
-  o.write(reinterpret_cast<const char*>(r.type.data()), std::streamsize(r.type.size()));
-  o.write(reinterpret_cast<const char*>(r.body.data()), std::streamsize(2 * r.body.size()));
+  o.bytes(r.type.data(), r.type.size());
+  o.bytes(r.body.data(), 2 * r.body.size());
   for (const auto& ref : refs) {
     const auto& c = *ref.rec;
     put(o, std::int64_t(c.cell));
