@@ -43,7 +43,9 @@ void model_bounds(const std::vector<Body>& bodies, Vec3& lo, Vec3& hi) {
 }
 
 // Non-cut cells take the state of their low corner node, which the x-line walk gives exactly.
-void classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r) {
+// Returns how many cells of the grid lie inside this body by that rule.
+std::int64_t classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r) {
+  std::int64_t inside = 0;
   const auto& lc = crossings.lines[0];
   for (std::int64_t k = 0; k < g.dims[2]; ++k)
     for (std::int64_t j = 0; j < g.dims[1]; ++j) {
@@ -56,10 +58,23 @@ void classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uin
           for (std::int64_t i = next; i <= x.interval && i < g.dims[0]; ++i) {
             r.type[row + i] = CellType::Inner;
             r.body[row + i] = body_id;
+            ++inside;
           }
         next = std::max(next, x.interval + 1);
       }
     }
+  return inside;
+}
+
+// This body's share of the sum of fractions: its line-inside cells, with its cut-cell records
+// replacing the line state of their cells.
+double body_fraction_cells(const Grid& g, const mesh::Crossings& crossings, const mesh::BodyCells& cells, std::int64_t inside) {
+  double sum = double(inside);
+  for (const auto& c : cells.cells) {
+    const auto idx = g.cell_index(c.cell);
+    sum += c.vf - crossings.node_state(0, g.line_id(0, idx[1], idx[2]), idx[0]);
+  }
+  return sum;
 }
 
 }  // namespace
@@ -79,7 +94,8 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
   return bodies;
 }
 
-MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads) {
+MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads,
+                       bool union_bodies) {
   MeshResult r;
   r.threads = threads = resolve_threads(threads);
   StageClock clock(r, reporter);
@@ -87,9 +103,21 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
   clock.run("validate", [&] {
     for (auto& b : r.bodies) r.checks.push_back(geometry::check_topology(b, reporter.warning));
     for (const auto& b : r.bodies) geometry::check_self_intersections(b);
-    if (r.bodies.size() > 1) geometry::check_bodies_disjoint(r.bodies);
     return 0;
   });
+  if (union_bodies && r.bodies.size() > 1) {
+    clock.run("union", [&] {
+      r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning);
+      if (!r.unions.groups.empty()) {
+        // The rounded union is checked like an input: rounding must not have broken it.
+        r.checks.clear();
+        for (auto& b : r.bodies) r.checks.push_back(geometry::check_topology(b, reporter.warning));
+        for (const auto& b : r.bodies)
+          if (b.source.starts_with("union of")) geometry::check_self_intersections(b);
+      }
+      return 0;
+    });
+  }
   for (auto& b : r.bodies) mesh::prepare_normal_signs(b.mesh, threads);
   for (const auto& c : r.checks) r.mesh_volume += c.volume;
   Vec3 lo, hi;
@@ -99,13 +127,15 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
   r.type.assign(g.cell_count(), CellType::Outer);
   r.body.assign(g.cell_count(), 0);
   const auto before = geometry::predicate_counts();
+  double fraction_cells = 0;
   for (const auto& b : r.bodies) {
     // (body, grid) -> (crossings on every grid line)
     const auto crossings = clock.run("sections", [&] { return mesh::compute_crossings(g, b, threads); });
     // (crossings) -> (inner cells)
-    clock.run("classify", [&] { classify_by_lines(g, crossings, std::uint16_t(b.id), r); return 0; });
+    const auto inside = clock.run("classify", [&] { return classify_by_lines(g, crossings, std::uint16_t(b.id), r); });
     // (body, crossings) -> (cut cells: body faces and fractions)
     r.cells.push_back(clock.run("clip", [&] { return mesh::compute_body_cells(g, b, crossings, threads); }));
+    fraction_cells += body_fraction_cells(g, crossings, r.cells.back(), inside);
   }
   const auto after = geometry::predicate_counts();
   r.exact_predicates = after.exact - before.exact;
@@ -128,17 +158,12 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
       }
     }
   }
-  double inner_cells = 0, cut_volume = 0;
   for (const auto t : r.type) {
     r.cut += t == CellType::Cut;
     r.inner += t == CellType::Inner;
   }
   r.outer = g.cell_count() - r.cut - r.inner;
-  for (const auto& bc : r.cells)
-    for (const auto& c : bc.cells)
-      if (r.type[c.cell] == CellType::Cut) cut_volume += c.vf;
-  inner_cells = double(r.inner);
-  r.fraction_volume = (inner_cells + cut_volume) * g.cell_volume();
+  r.fraction_volume = fraction_cells * g.cell_volume();
   return r;
 }
 
@@ -146,7 +171,7 @@ MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter) {
   const auto t0 = std::chrono::steady_clock::now();
   auto bodies = read_bodies(options.inputs, reporter);
   const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  MeshResult r = mesh_bodies(std::move(bodies), options.grid, reporter, options.threads);
+  MeshResult r = mesh_bodies(std::move(bodies), options.grid, reporter, options.threads, options.union_bodies);
   r.timings.insert(r.timings.begin(), {"read", read_seconds});
   return r;
 }

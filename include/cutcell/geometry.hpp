@@ -1,6 +1,6 @@
 #pragma once
-// Validation of the input bodies before meshing: closed, manifold, consistently oriented,
-// outward, free of self-intersections, and (until the union step exists) disjoint from each other.
+// Validation of the input bodies before meshing (closed, manifold, consistently oriented,
+// outward, free of self-intersections) and the union of bodies that intersect.
 #include <cutcell/io.hpp>
 
 #include <vector>
@@ -25,7 +25,18 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 
 // Self-intersections (CGAL): throws Error(Geometry) naming the first two intersecting facets.
 void check_self_intersections(const Body& body);
-// Surfaces or volumes of different bodies that meet (CGAL): throws Error(Geometry) naming them.
-void check_bodies_disjoint(const std::vector<Body>& bodies);
+
+struct UnionReport {
+  struct Group {
+    std::string bodies;  // ids joined by '+'
+    std::string method;  // corefinement or nef
+    std::size_t triangles;
+  };
+  std::vector<Group> groups;  // one per set of bodies that were unioned
+};
+
+// Replaces every set of bodies whose surfaces or volumes meet by their exact union (CGAL,
+// rounded to doubles afterwards), keeping the lowest body id; disjoint bodies stay as they are.
+UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn);
 
 }  // namespace cutcell::geometry

@@ -17,6 +17,7 @@ struct MeshOptions {
   std::vector<std::string> inputs;
   GridRequest grid;
   int threads = 0;  // 0: all cores; results are bit-identical for any count
+  bool union_bodies = true;  // false: --no-union, each body meshed on its own
 };
 
 struct Reporter {
@@ -35,6 +36,7 @@ struct MeshResult {
   Grid grid;
   std::vector<Body> bodies;
   std::vector<geometry::BodyCheck> checks;
+  geometry::UnionReport unions;
   std::vector<mesh::BodyCells> cells;  // per body, cut-cell records sorted by cell
   std::vector<CellType> type;          // per cell
   std::vector<std::uint16_t> body;     // per cell: body id (0 outside)
@@ -51,7 +53,9 @@ struct MeshResult {
 // Reads and validates the inputs (one body per file, or per solid block of an ASCII STL).
 std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter);
 // Meshes bodies that are already read and validated.
-MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads = 0);
+// Bodies that intersect are unioned first unless `union_bodies` is false.
+MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads = 0,
+                       bool union_bodies = true);
 // Both, with the validation (topology, self-intersections, bodies disjoint).
 MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter);
 

@@ -30,6 +30,7 @@ po::options_description mesh_options() {
       ("output,o", po::value<std::string>()->default_value("cutcell-out"), "output folder (created if missing)")
       ("precision", po::value<std::string>()->default_value("6"), "digits after the decimal point in cells.txt")
       ("threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores; results are identical for any count")
+      ("no-union", "mesh each body on its own even where bodies overlap (one cells.txt row per body and cell)")
       ("verify-exact", po::value<std::string>()->implicit_value("on"), "check the fast path against the exact path (not implemented yet: refused)")
       ("quiet,q", "no progress messages (warnings and errors are still printed)");
   return o;
@@ -106,6 +107,7 @@ int mesh_command(const std::vector<std::string>& args) {
     options.grid.dims = d;
   }
   options.threads = int(parse_integer("threads", vm["threads"].as<std::string>(), 0));
+  options.union_bodies = vm.count("no-union") == 0;
   io::OutputOptions out;
   out.dir = vm["output"].as<std::string>();
   out.precision = int(parse_integer("precision", vm["precision"].as<std::string>(), 1));

@@ -285,6 +285,12 @@ void write_summary_json(const MeshResult& r, double total_seconds, std::ostream&
       << ", \"shells\": " << r.checks[b].shells << ", \"flipped\": " << (r.checks[b].flipped ? "true" : "false") << "}";
   }
   o << "],\n";
+  o << "  \"union\": [";
+  for (std::size_t i = 0; i < r.unions.groups.size(); ++i) {
+    const auto& g = r.unions.groups[i];
+    o << (i ? ", " : "") << "{\"bodies\": \"" << g.bodies << "\", \"method\": \"" << g.method << "\", \"triangles\": " << g.triangles << "}";
+  }
+  o << "],\n";
   o << "  \"counts\": {\"cut\": " << r.cut << ", \"inner\": " << r.inner << ", \"outer\": " << r.outer
     << ", \"candidates\": " << r.candidates << ", \"body_faces\": " << r.body_faces << "},\n";
   const double rel = r.mesh_volume != 0 ? (r.fraction_volume - r.mesh_volume) / r.mesh_volume : 0;

@@ -184,8 +184,12 @@ class Cli(unittest.TestCase):
         self.assertEqual(rc, 0, err)
         ids = {l.split()[3] for l in slurp(os.path.join(out, "cells.txt")).splitlines()[5:]}
         self.assertEqual(ids, {"1", "2"})
+        # the same body twice: their union is the cube itself
         rc, _, err = run("mesh", a, a, "--cells", "8000", "-o", out, "-q")
-        self.assertEqual(rc, 3, err)
+        self.assertEqual(rc, 0, err)
+        s = json.loads(slurp(os.path.join(out, "summary.json")))
+        self.assertEqual(len(s["union"]), 1)
+        self.assertAlmostEqual(s["volumes"]["mesh"], 1.0, delta=1e-12)
 
 
 if __name__ == "__main__":

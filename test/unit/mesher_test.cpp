@@ -131,9 +131,42 @@ TEST(Bodies, TwoDisjointBodiesKeepTheirIds) {
   expect_consistent(r);
 }
 
-TEST(Bodies, OverlappingBodiesAreRefusedUntilUnion) {
-  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({0.5, 0, 0}, {2.1, 1, 1}), 2, "b")};
-  EXPECT_THROW(mesh_bodies(bodies, cells_grid(5000), silent()), Error);
+TEST(Union, OverlappingBoxesAreMeshedAsTheirUnion) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({0.5, 0.25, 0.125}, {2.1, 1.5, 0.75}), 2, "b")};
+  const auto r = mesh_bodies(bodies, cells_grid(20000), silent());
+  ASSERT_EQ(r.bodies.size(), 1u);
+  ASSERT_EQ(r.unions.groups.size(), 1u);
+  EXPECT_EQ(r.unions.groups[0].method, "corefinement");
+  const double exact = 1.0 + 1.6 * 1.25 * 0.625 - 0.5 * 0.75 * 0.625;
+  EXPECT_NEAR(r.mesh_volume, exact, 1e-12 * exact);
+  expect_consistent(r);
+}
+
+TEST(Union, TwoOverlappingSpheresConserveTheUnionVolume) {
+  std::vector<Body> bodies{make_body(uv_sphere({0, 0, 0}, 1.0, 16, 32), 1, "a"), make_body(uv_sphere({0.9, 0.3, 0.2}, 0.8, 16, 32), 2, "b"),
+                           make_body(box({3, 3, 3}, {3.5, 3.5, 3.5}), 3, "far")};
+  const auto r = mesh_bodies(bodies, cells_grid(30000), silent());
+  ASSERT_EQ(r.bodies.size(), 2u) << "the far box stays a body of its own";
+  EXPECT_EQ(r.bodies[0].id, 1);
+  EXPECT_EQ(r.bodies[1].id, 3);
+  EXPECT_LT(r.mesh_volume, 4.0 / 3 * 3.1416 * (1 + 0.512));
+  expect_consistent(r);
+}
+
+TEST(Union, TouchingCubesAreJoined) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({1, 0, 0}, {2, 1, 1}), 2, "b")};
+  const auto r = mesh_bodies(bodies, cells_grid(8000), silent());
+  ASSERT_EQ(r.bodies.size(), 1u);
+  EXPECT_NEAR(r.mesh_volume, 2.0, 1e-12);
+  expect_consistent(r);
+}
+
+TEST(Union, NoUnionMeshesEachBodyOnItsOwn) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({0.5, 0.25, 0.125}, {2.1, 1.5, 0.75}), 2, "b")};
+  const auto r = mesh_bodies(bodies, cells_grid(20000), silent(), 0, false);
+  ASSERT_EQ(r.cells.size(), 2u);
+  EXPECT_NEAR(r.mesh_volume, 1.0 + 1.6 * 1.25 * 0.625, 1e-12);
+  EXPECT_NEAR(r.fraction_volume, r.mesh_volume, 1e-12 * r.mesh_volume);
 }
 
 TEST(Validation, InwardBodyIsFlipped) {
