@@ -104,6 +104,39 @@ def pulley():
     return revolve(pts, 416, True)
 
 
+def tube(r_in, r_out, z0, z1, segments, centre, steps=8):
+    """A cylinder with a bore (a boss with a hole): the rectangle (r_in..r_out, z0..z1) revolved."""
+    pts = []
+    corners = [(r_in, z0), (r_out, z0), (r_out, z1), (r_in, z1)]
+    for k in range(4):
+        p, q = corners[k], corners[(k + 1) % 4]
+        for i in range(steps):
+            pts.append((p[0] + (q[0] - p[0]) * i / steps, p[1] + (q[1] - p[1]) * i / steps))
+    return revolve(pts, segments, True, centre)
+
+
+def cylinder(r, z0, z1, segments, centre, steps=8):
+    prof = [(0, z0)] + [(r * i / steps, z0) for i in range(1, steps + 1)] + \
+           [(r, z0 + (z1 - z0) * i / steps) for i in range(1, steps)] + \
+           [(r * (steps - i) / steps, z1) for i in range(steps)] + [(0, z1)]
+    return revolve(prof[:-1] + [(0, z1)], segments, False, centre)
+
+
+def casting():
+    """A gravity-casting set: plate with ribs and bored bosses, plus sprue, runner and gates, each a
+    separate overlapping body (about 50,000 triangles in all); cutcell unions them."""
+    parts = [("plate", box((-100, -60, 0), (100, 60, 10)))]
+    for k, x in enumerate((-60, -20, 20, 60)):
+        parts.append((f"rib_{k + 1}", box((x - 3, -55, 8), (x + 3, 55, 30))))
+    for k, (x, y) in enumerate(((-85, -45), (85, -45), (-85, 45), (85, 45))):
+        parts.append((f"boss_{k + 1}", tube(5, 11, 4, 28, 192, (x, y, 0), steps=5)))
+    parts.append(("runner", box((-90, -86, 0), (90, -70, 12))))
+    for k, x in enumerate((-50, 0, 50)):
+        parts.append((f"gate_{k + 1}", box((x - 8, -74, 1), (x + 8, -56, 6))))
+    parts.append(("sprue", cylinder(9, 4, 110, 800, (-75, -78, 0), steps=6)))
+    return parts
+
+
 def volume(m):
     v = [tuple(Fraction(c) for c in p) for p in m.v]
     six = Fraction(0)
@@ -184,6 +217,17 @@ def main():
             entry["analytic_volume"] = analytic
         manifest.append(entry)
         print(f"{name}: {len(m.t)} triangles, volume {float(vol):.12g}", file=sys.stderr)
+    cdir = os.path.join(out, "casting")
+    os.makedirs(cdir, exist_ok=True)
+    bodies, total = [], 0
+    for name, m in casting():
+        write_binary(os.path.join(cdir, name + ".stl"), m)
+        bodies.append({"file": "casting/" + name + ".stl", "triangles": len(m.t), "volume": float(volume(m))})
+        total += len(m.t)
+    manifest.append({"name": "casting", "files": "casting/*.stl", "triangles": total, "bodies": bodies,
+                     "how": "each body's volume exactly as above; the union's volume is measured by cutcell "
+                            "(CGAL exact corefinement) and is below the sum of the bodies"})
+    print(f"casting: {len(bodies)} bodies, {total} triangles", file=sys.stderr)
     with open(os.path.join(out, "manifest.json"), "w") as f:
         json.dump(manifest, f, indent=1)
         f.write("\n")
