@@ -53,12 +53,16 @@ add_library(cutcell_lib STATIC
   src/mesh/clip.cpp
   src/mesh/fractions.cpp
   src/mesher.cpp
+  src/io/ccm_reader.cpp
+  src/post/fill.cpp
+  src/post/fill_reader.cpp
+  src/post/asm.cpp
   $<TARGET_OBJECTS:cutcell_cgal>
 )
 target_include_directories(cutcell_lib PUBLIC include PRIVATE src)
 target_link_libraries(cutcell_lib PUBLIC PkgConfig::GMP CGAL::CGAL)
 
-add_executable(cutcell src/cli/main.cpp src/cli/mesh_command.cpp)
+add_executable(cutcell src/cli/main.cpp src/cli/mesh_command.cpp src/cli/post_commands.cpp)
 target_include_directories(cutcell PRIVATE src)
 target_link_libraries(cutcell PRIVATE cutcell_lib Boost::program_options)
 

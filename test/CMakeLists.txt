@@ -6,6 +6,7 @@ add_executable(unit_tests
   unit/predicates_test.cpp
   unit/grid_test.cpp
   unit/mesher_test.cpp
+  unit/post_test.cpp
 )
 target_include_directories(unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(unit_tests PRIVATE cutcell_lib GTest::gtest_main)

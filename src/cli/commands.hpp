@@ -5,5 +5,6 @@
 namespace cutcell::cli {
 // Each subcommand parses its own options and returns the process exit code.
 int mesh_command(const std::vector<std::string>& args);
-std::string mesh_usage();
+int fill_command(const std::vector<std::string>& args);
+int asm_command(const std::vector<std::string>& args);
 }  // namespace cutcell::cli

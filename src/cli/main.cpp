@@ -16,6 +16,8 @@ constexpr const char* kUsage =
     "commands:\n"
     "  mesh     closed STL/OFF/OBJ/PLY models -> cut-cell grid (cells.txt, grid.vti, surface.vtp,\n"
     "           mesh.ccm, summary.json); see `cutcell mesh --help`\n"
+    "  fill     fill fields without a solver: fluid below a level, or a bottom-up filling sequence\n"
+    "  asm      actual shape mapping: fill fields -> free surface and wetted wall on the true shape\n"
     "\n"
     "exit codes: 0 success, 1 usage, 2 bad input, 3 geometry the method cannot handle, 4 internal error\n";
 }
@@ -34,6 +36,8 @@ int main(int argc, char** argv) {
   args.erase(args.begin());
   try {
     if (command == "mesh") return cutcell::cli::mesh_command(args);
+    if (command == "fill") return cutcell::cli::fill_command(args);
+    if (command == "asm") return cutcell::cli::asm_command(args);
     std::cerr << "cutcell: unknown command '" << command << "' (try `cutcell --help`)\n";
     return 1;
   } catch (const cutcell::Error& e) {

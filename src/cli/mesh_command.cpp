@@ -65,12 +65,6 @@ std::int64_t parse_integer(const std::string& option, const std::string& text, s
 
 }  // namespace
 
-std::string mesh_usage() {
-  std::ostringstream s;
-  s << mesh_options();
-  return s.str();
-}
-
 int mesh_command(const std::vector<std::string>& args) {
   po::options_description visible = mesh_options();
   po::options_description all;

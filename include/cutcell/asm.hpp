@@ -1,0 +1,61 @@
+#pragma once
+// Actual shape mapping (the paper's post-processing, figs. 8, 9, 13): a fill field on the cells
+// becomes a surface on the true part shape: the free surface (marching tetrahedra on the node
+// field, kept on the solid side of the body faces) and the wetted wall (body faces of cells
+// holding fluid, kept on the fluid side of the free surface).
+#include <cutcell/ccm.hpp>
+
+#include <string>
+#include <vector>
+
+namespace cutcell::post {
+
+enum class NodeAverage { Cells, Volume };  // plain mean of the part cells around a node, or open-volume weighted
+
+struct AsmOptions {
+  double iso = 0.5;
+  NodeAverage average = NodeAverage::Cells;
+};
+
+enum class SurfacePart : std::uint8_t { FreeSurface = 0, WettedWall = 1 };
+
+struct AsmSurface {
+  std::vector<Vec3> points;
+  struct Polygon {
+    SurfacePart part;
+    std::uint32_t first, count;
+  };
+  std::vector<Polygon> polygons;
+  // Quality figures of the step.
+  double enclosed_volume = 0;   // divergence theorem over all polygons
+  std::size_t open_edges = 0;   // edges used by one polygon only (points welded exactly)
+  double max_outside = 0;       // largest distance of a free-surface point outside the part, / cell size
+  double seconds = 0;
+};
+
+class ShapeMapper {
+ public:
+  ShapeMapper(const io::CcmMesh& mesh, AsmOptions options);
+  // One time step: `fill` holds nx*ny*nz fractions of each cell's open volume (0..1).
+  AsmSurface map(const std::vector<float>& fill) const;
+
+ private:
+  struct CellFaces {
+    std::uint32_t first, count;  // into faces_
+  };
+  void node_field(const std::vector<float>& fill, std::vector<float>& nodes) const;
+  const io::CcmMesh& mesh_;
+  AsmOptions options_;
+  std::vector<double> open_;
+  std::vector<std::int32_t> faces_of_;   // per cell: index into cell_faces_, or -1
+  std::vector<CellFaces> cell_faces_;
+  std::vector<std::uint32_t> faces_;     // body face ids, grouped by cell
+};
+
+void write_asm_vtp(const std::string& path, const AsmSurface& s);
+void write_asm_ply(const std::string& path, const AsmSurface& s);
+void write_asm_stl(const std::string& path, const AsmSurface& s);
+// The ParaView time series: one DataSet per step.
+void write_pvd(const std::string& path, const std::vector<std::string>& files);
+
+}  // namespace cutcell::post

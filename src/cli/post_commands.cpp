@@ -1,0 +1,146 @@
+// `cutcell fill` and `cutcell asm`: the post-processor's commands.
+#include <cutcell/asm.hpp>
+#include <cutcell/error.hpp>
+#include <cutcell/fill.hpp>
+
+#include "cli/commands.hpp"
+
+#include <boost/program_options.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+namespace cutcell::cli {
+namespace po = boost::program_options;
+namespace {
+
+int parse_axis(const std::string& s) {
+  if (s == "x") return 0;
+  if (s == "y") return 1;
+  if (s == "z") return 2;
+  fail(ErrorKind::Usage, "--axis must be x, y or z, got '" + s + "'");
+}
+
+double parse_double(const std::string& option, const std::string& s) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != s.size() || !std::isfinite(v)) fail(ErrorKind::Usage, "--" + option + ": '" + s + "' is not a number");
+  return v;
+}
+
+po::variables_map parse(const std::vector<std::string>& args, const po::options_description& visible, const char* positional) {
+  po::options_description all;
+  all.add(visible).add_options()(positional, po::value<std::vector<std::string>>());
+  po::positional_options_description pos;
+  pos.add(positional, -1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(all).positional(pos).run(), vm);
+  po::notify(vm);
+  return vm;
+}
+
+}  // namespace
+
+int fill_command(const std::vector<std::string>& args) {
+  po::options_description o("cutcell fill MESH.ccm (--level Z | --sequence N) [options]\n\n"
+                            "Makes fill fields without a solver: fluid below a level (exact, from the cut-cell geometry) or\n"
+                            "N steps of hydrostatic bottom-up filling at a constant volume rate. Writes DIR/fill_NNNN.raw\n"
+                            "(float32, i fastest: the fluid fraction of each cell's open volume, from 0001) and DIR/fill.json.\n\noptions");
+  o.add_options()("help,h", "show this help")("level", po::value<std::string>(), "fluid below this height along the gravity axis")(
+      "sequence", po::value<std::string>(), "N steps, step k holding k/N of the part's open volume")(
+      "axis", po::value<std::string>()->default_value("z"), "gravity axis: x, y or z (fluid fills from low to high)")(
+      "output,o", po::value<std::string>()->default_value("cutcell-fill"), "output folder");
+  auto vm = parse(args, o, "mesh");
+  if (vm.count("help")) {
+    std::cout << o;
+    return 0;
+  }
+  if (!vm.count("mesh") || vm["mesh"].as<std::vector<std::string>>().size() != 1) fail(ErrorKind::Usage, "give one MESH.ccm (try `cutcell fill --help`)");
+  if (vm.count("level") == vm.count("sequence")) fail(ErrorKind::Usage, "give exactly one of --level Z and --sequence N");
+  const auto mesh = io::read_ccm(vm["mesh"].as<std::vector<std::string>>()[0]);
+  const int axis = parse_axis(vm["axis"].as<std::string>());
+  std::vector<post::FillStep> steps;
+  if (vm.count("level")) {
+    steps.push_back(post::LevelFiller(mesh, axis).at_level(parse_double("level", vm["level"].as<std::string>())));
+  } else {
+    const double n = parse_double("sequence", vm["sequence"].as<std::string>());
+    if (n < 1 || n != std::floor(n) || n > 100000) fail(ErrorKind::Usage, "--sequence must be an integer from 1 to 100000");
+    steps = post::sequence_fill(mesh, axis, int(n));
+  }
+  const std::string dir = vm["output"].as<std::string>();
+  post::write_fill(dir, mesh, axis, steps);
+  std::fprintf(stderr, "cutcell: %zu fill step(s), last fluid volume %.12g at level %.9g -> %s\n", steps.size(), steps.back().fluid_volume,
+               steps.back().level, dir.c_str());
+  return 0;
+}
+
+int asm_command(const std::vector<std::string>& args) {
+  po::options_description o("cutcell asm MESH.ccm FILL... -o DIR [options]\n\n"
+                            "Actual shape mapping: turns fill fields (FILL: raw float32/float64 by size, a .vti cell array\n"
+                            "with --fill-array, or text rows 'i j k value' in a .txt/.dat) into surfaces on the true part\n"
+                            "shape: DIR/asm_NNNN.vtp per step (cell array `part`: 0 free surface, 1 wetted wall) and\n"
+                            "DIR/asm.pvd, the time series ParaView plays.\n\noptions");
+  o.add_options()("help,h", "show this help")("output,o", po::value<std::string>()->default_value("cutcell-asm"), "output folder")(
+      "fill-array", po::value<std::string>()->default_value(""), "cell array name in .vti fill files")(
+      "iso", po::value<std::string>()->default_value("0.5"), "fill value of the free surface")(
+      "node-average", po::value<std::string>()->default_value("cells"),
+      "node values: 'cells' (mean of the part cells around a node, as the paper) or 'volume' (weighted by open volume)")(
+      "format", po::value<std::string>()->default_value("vtp"), "comma-separated: vtp, ply, stl")(
+      "quiet,q", "no per-step lines");
+  auto vm = parse(args, o, "files");
+  if (vm.count("help")) {
+    std::cout << o;
+    return 0;
+  }
+  const auto files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>{};
+  if (files.size() < 2) fail(ErrorKind::Usage, "give MESH.ccm and at least one fill field (try `cutcell asm --help`)");
+  post::AsmOptions options;
+  options.iso = parse_double("iso", vm["iso"].as<std::string>());
+  if (!(options.iso > 0 && options.iso < 1)) fail(ErrorKind::Usage, "--iso must be between 0 and 1");
+  const std::string avg = vm["node-average"].as<std::string>();
+  if (avg == "volume") options.average = post::NodeAverage::Volume;
+  else if (avg != "cells") fail(ErrorKind::Usage, "--node-average must be 'cells' or 'volume'");
+  const std::string formats = "," + vm["format"].as<std::string>() + ",";
+  for (std::size_t p = 1; p < formats.size();) {
+    const auto e = formats.find(',', p);
+    const std::string f = formats.substr(p, e - p);
+    if (f != "vtp" && f != "ply" && f != "stl") fail(ErrorKind::Usage, "--format: unknown format '" + f + "' (vtp, ply, stl)");
+    p = e + 1;
+  }
+  const auto mesh = io::read_ccm(files[0]);
+  // Every fill field is read and checked before anything is written.
+  std::vector<std::vector<float>> fills;
+  for (std::size_t k = 1; k < files.size(); ++k) fills.push_back(post::read_fill(files[k], mesh.grid, vm["fill-array"].as<std::string>()));
+  const std::string dir = vm["output"].as<std::string>();
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (!std::filesystem::is_directory(dir)) fail(ErrorKind::BadInput, dir + ": cannot create output folder");
+  const post::ShapeMapper mapper(mesh, options);
+  std::vector<std::string> names;
+  double total = 0;
+  for (std::size_t k = 0; k < fills.size(); ++k) {
+    const auto surface = mapper.map(fills[k]);
+    total += surface.seconds;
+    char name[64];
+    std::snprintf(name, sizeof name, "asm_%04zu", k + 1);
+    names.push_back(std::string(name) + ".vtp");
+    if (formats.find(",vtp,") != std::string::npos) post::write_asm_vtp(dir + "/" + name + ".vtp", surface);
+    if (formats.find(",ply,") != std::string::npos) post::write_asm_ply(dir + "/" + name + ".ply", surface);
+    if (formats.find(",stl,") != std::string::npos) post::write_asm_stl(dir + "/" + name + ".stl", surface);
+    if (!vm.count("quiet"))
+      std::fprintf(stderr, "cutcell: step %zu: %zu polygons, enclosed volume %.9g, %zu open edges, max outside %.2e cells, %.2f ms\n", k + 1,
+                   surface.polygons.size(), surface.enclosed_volume, surface.open_edges, surface.max_outside, 1e3 * surface.seconds);
+  }
+  post::write_pvd(dir + "/asm.pvd", names);
+  std::fprintf(stderr, "cutcell: %zu step(s), %.2f ms per step -> %s/asm.pvd\n", fills.size(), 1e3 * total / double(fills.size()), dir.c_str());
+  return 0;
+}
+
+}  // namespace cutcell::cli

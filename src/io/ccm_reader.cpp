@@ -1,0 +1,110 @@
+#include <cutcell/ccm.hpp>
+#include <cutcell/error.hpp>
+
+#include <cstring>
+#include <fstream>
+
+namespace cutcell::io {
+namespace {
+
+class Reader {
+ public:
+  Reader(std::string path) : path_(std::move(path)), in_(path_, std::ios::binary) {
+    if (!in_) fail(ErrorKind::BadInput, path_ + ": cannot open file");
+    in_.seekg(0, std::ios::end);
+    size_ = std::uint64_t(in_.tellg());
+    in_.seekg(0);
+  }
+  template <class T>
+  T get() {
+    T v;
+    bytes(&v, sizeof v);
+    return v;
+  }
+  void bytes(void* p, std::uint64_t n) {
+    if (pos_ + n > size_) fail(ErrorKind::BadInput, path_ + ": truncated mesh.ccm (needs more than " + std::to_string(size_) + " bytes)");
+    in_.read(static_cast<char*>(p), std::streamsize(n));
+    pos_ += n;
+  }
+  void need(std::uint64_t n, const char* what) const {
+    if (n > size_ - pos_) fail(ErrorKind::BadInput, path_ + ": truncated mesh.ccm (" + what + " do not fit in the file)");
+  }
+  std::uint64_t remaining() const { return size_ - pos_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::ifstream in_;
+  std::uint64_t size_ = 0, pos_ = 0;
+};
+
+}  // namespace
+
+std::vector<double> CcmMesh::open_fraction() const {
+  std::vector<double> f(type.size());
+  for (std::size_t c = 0; c < type.size(); ++c) f[c] = type[c] == 2 ? 1.0 : 0.0;
+  for (const auto& r : records)
+    if (type[r.cell] == 1) f[r.cell] = 0;
+  for (const auto& r : records)
+    if (type[r.cell] == 1) f[r.cell] += r.vf;
+  return f;
+}
+
+CcmMesh read_ccm(const std::string& path) {
+  Reader in(path);
+  char magic[8];
+  in.bytes(magic, 8);
+  if (std::memcmp(magic, "CUTCELL1", 8) != 0) fail(ErrorKind::BadInput, path + ": not a mesh.ccm file (bad magic)");
+  CcmMesh m;
+  const auto version = in.get<std::uint32_t>();
+  if (version != 1) fail(ErrorKind::BadInput, path + ": mesh.ccm version " + std::to_string(version) + " is not supported (1 is)");
+  m.bodies = in.get<std::uint32_t>();
+  Vec3 origin, spacing;
+  std::array<std::int64_t, 3> dims;
+  for (double& v : origin) v = in.get<double>();
+  for (double& v : spacing) v = in.get<double>();
+  for (auto& v : dims) v = in.get<std::int64_t>();
+  for (int a = 0; a < 3; ++a)
+    if (dims[a] < 1 || dims[a] > (1 << 24) || !(spacing[a] > 0)) fail(ErrorKind::BadInput, path + ": corrupt grid header");
+  m.grid = grid_from(origin, spacing, dims);
+  const auto nrec = in.get<std::uint64_t>(), nfaces = in.get<std::uint64_t>(), npoints = in.get<std::uint64_t>();
+  const std::uint64_t n = std::uint64_t(m.grid.cell_count());
+  in.need(3 * n, "cell arrays");
+  m.type.resize(n);
+  m.body.resize(n);
+  in.bytes(m.type.data(), n);
+  in.bytes(m.body.data(), 2 * n);
+  in.need(nrec * 88, "records");
+  in.need(nrec * 88 + nfaces * 48, "body faces");
+  if (in.remaining() != nrec * 88 + nfaces * 48 + npoints * 24)
+    fail(ErrorKind::BadInput, path + ": mesh.ccm size does not match its counts");
+  m.records.resize(nrec);
+  for (auto& r : m.records) {
+    r.cell = in.get<std::int64_t>();
+    r.body = in.get<std::uint32_t>();
+    r.flags = in.get<std::uint32_t>();
+    r.vf = in.get<double>();
+    for (double& a : r.af) a = in.get<double>();
+    r.first_face = in.get<std::uint64_t>();
+    r.face_count = in.get<std::uint32_t>();
+    in.get<std::uint32_t>();
+    if (r.cell < 0 || std::uint64_t(r.cell) >= n || r.first_face + r.face_count > nfaces)
+      fail(ErrorKind::BadInput, path + ": corrupt record for cell " + std::to_string(r.cell));
+  }
+  m.faces.resize(nfaces);
+  for (auto& f : m.faces) {
+    f.body = in.get<std::uint32_t>();
+    f.facet = in.get<std::uint32_t>();
+    f.first_point = in.get<std::uint64_t>();
+    f.point_count = in.get<std::uint32_t>();
+    in.get<std::uint32_t>();
+    for (double& v : f.vector_area) v = in.get<double>();
+    if (f.first_point + f.point_count > npoints || f.point_count < 3) fail(ErrorKind::BadInput, path + ": corrupt body face");
+  }
+  m.points.resize(npoints);
+  for (auto& p : m.points)
+    for (double& v : p) v = in.get<double>();
+  return m;
+}
+
+}  // namespace cutcell::io

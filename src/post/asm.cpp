@@ -1,0 +1,401 @@
+#include <cutcell/asm.hpp>
+#include <cutcell/error.hpp>
+
+#include "io/atomic_file.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <map>
+
+namespace cutcell::post {
+namespace {
+
+using Poly = std::vector<Vec3>;
+
+struct Plane {
+  Vec3 n;  // not normalised
+  double d;
+  double at(const Vec3& p) const { return dot(n, p) - d; }
+};
+
+Vec3 vector_area(const Poly& p) {
+  Vec3 s{0, 0, 0};
+  for (std::size_t k = 1; k + 1 < p.size(); ++k) s = s + 0.5 * cross(p[k] - p[0], p[k + 1] - p[0]);
+  return s;
+}
+
+Vec3 centroid(const Poly& p) {
+  Vec3 c{0, 0, 0};
+  for (const auto& q : p) c = c + q;
+  return (1.0 / double(p.size())) * c;
+}
+
+Plane plane_of(const Poly& p) {
+  const Vec3 n = vector_area(p);
+  return {n, dot(n, p[0])};
+}
+
+// Keeps the part of a convex polygon with plane.at(p) <= 0.
+void clip(const Poly& in, const Plane& plane, Poly& out) {
+  out.clear();
+  for (std::size_t k = 0; k < in.size(); ++k) {
+    const Vec3& p = in[k];
+    const Vec3& q = in[(k + 1) % in.size()];
+    const double dp = plane.at(p), dq = plane.at(q);
+    if (dp <= 0) out.push_back(p);
+    if ((dp <= 0) != (dq <= 0)) out.push_back(p + (dp / (dp - dq)) * (q - p));
+  }
+  if (out.size() < 3) out.clear();
+}
+
+// The interval a convex polygon covers on the line of direction `dir` where it meets `plane`.
+bool interval_on_line(const Poly& p, const Plane& plane, const Vec3& dir, double& lo, double& hi) {
+  lo = INFINITY, hi = -INFINITY;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const Vec3& a = p[k];
+    const Vec3& b = p[(k + 1) % p.size()];
+    const double da = plane.at(a), db = plane.at(b);
+    if (da == 0) lo = std::min(lo, dot(dir, a)), hi = std::max(hi, dot(dir, a));
+    if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
+      const double t = dot(dir, a + (da / (da - db)) * (b - a));
+      lo = std::min(lo, t), hi = std::max(hi, t);
+    }
+  }
+  return lo <= hi;
+}
+
+// Möller's interval test for two convex polygons: each crosses the other's plane and the two
+// crossing segments overlap on the planes' common line.
+bool polygons_intersect(const Poly& a, const Plane& pa, const Poly& b, const Plane& pb) {
+  auto straddles = [](const Poly& p, const Plane& pl) {
+    bool neg = false, pos = false;
+    for (const auto& q : p) {
+      const double d = pl.at(q);
+      neg |= d < 0, pos |= d > 0;
+    }
+    return neg && pos;
+  };
+  if (!straddles(a, pb) || !straddles(b, pa)) return false;
+  const Vec3 dir = cross(pa.n, pb.n);
+  if (dot(dir, dir) == 0) return false;
+  double alo, ahi, blo, bhi;
+  if (!interval_on_line(a, pb, dir, alo, ahi) || !interval_on_line(b, pa, dir, blo, bhi)) return false;
+  return alo < bhi && blo < ahi;
+}
+
+double distance_to_polygon(const Vec3& p, const Poly& poly, const Plane& plane) {
+  const double len = norm(plane.n);
+  const Vec3 u = (1.0 / len) * plane.n;
+  const double h = plane.at(p) / len;
+  const Vec3 q = p - h * u;
+  bool inside = true;
+  double edge = INFINITY;
+  for (std::size_t k = 0; k < poly.size(); ++k) {
+    const Vec3& a = poly[k];
+    const Vec3& b = poly[(k + 1) % poly.size()];
+    if (dot(cross(b - a, q - a), u) < 0) inside = false;
+    const Vec3 ab = b - a;
+    const double t = std::clamp(dot(p - a, ab) / std::max(dot(ab, ab), 1e-300), 0.0, 1.0);
+    edge = std::min(edge, norm(p - (a + t * ab)));
+  }
+  return inside ? std::abs(h) : edge;
+}
+
+// The Kuhn decomposition of a cube into six tetrahedra around the diagonal 0-7 (corner bits
+// x=1, y=2, z=4): neighbouring cubes split their common face along the same diagonal, so the
+// surface has no cracks and no ambiguous cases.
+constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 3, 2, 7}, {0, 2, 6, 7}, {0, 6, 4, 7}, {0, 4, 5, 7}, {0, 5, 1, 7}};
+
+struct CellSurface {
+  std::vector<Poly> free;  // free-surface triangles of the cell, oriented from fluid to gas
+};
+
+}  // namespace
+
+ShapeMapper::ShapeMapper(const io::CcmMesh& mesh, AsmOptions options) : mesh_(mesh), options_(options) {
+  open_ = mesh.open_fraction();
+  faces_of_.assign(mesh.grid.cell_count(), -1);
+  for (const auto& r : mesh.records) {
+    if (r.face_count == 0) continue;
+    if (faces_of_[r.cell] < 0) {
+      faces_of_[r.cell] = std::int32_t(cell_faces_.size());
+      cell_faces_.push_back({std::uint32_t(faces_.size()), 0});
+    }
+    auto& cf = cell_faces_[faces_of_[r.cell]];
+    for (std::uint32_t f = 0; f < r.face_count; ++f)
+      if (norm(mesh.faces[r.first_face + f].vector_area) > 0) faces_.push_back(std::uint32_t(r.first_face + f)), ++cf.count;
+  }
+}
+
+void ShapeMapper::node_field(const std::vector<float>& fill, std::vector<float>& nodes) const {
+  const Grid& g = mesh_.grid;
+  const std::int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+  nodes.assign((nx + 1) * (ny + 1) * (nz + 1), 0.0f);
+  std::vector<float> weight(nodes.size(), 0.0f);
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j)
+      for (std::int64_t i = 0; i < nx; ++i) {
+        const CellId c = g.cell_id(i, j, k);
+        if (open_[c] <= 0) continue;  // only cells of the part speak for a node
+        const float w = options_.average == NodeAverage::Volume ? float(open_[c]) : 1.0f;
+        for (int corner = 0; corner < 8; ++corner) {
+          const std::int64_t n = (i + (corner & 1)) + (nx + 1) * ((j + (corner >> 1 & 1)) + (ny + 1) * (k + (corner >> 2 & 1)));
+          nodes[n] += w * fill[c];
+          weight[n] += w;
+        }
+      }
+  for (std::size_t n = 0; n < nodes.size(); ++n) nodes[n] = weight[n] > 0 ? nodes[n] / weight[n] : 0.0f;
+}
+
+AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Grid& g = mesh_.grid;
+  if (std::int64_t(fill.size()) != g.cell_count()) fail(ErrorKind::BadInput, "fill field size does not match the mesh");
+  std::vector<float> nodes;
+  node_field(fill, nodes);
+  const std::int64_t nx = g.dims[0], ny = g.dims[1];
+  const float iso = float(options_.iso);
+  const double h_min = std::min({g.spacing[0], g.spacing[1], g.spacing[2]});
+  AsmSurface out;
+  auto emit = [&](const Poly& p, SurfacePart part) {
+    out.polygons.push_back({part, std::uint32_t(out.points.size()), std::uint32_t(p.size())});
+    out.points.insert(out.points.end(), p.begin(), p.end());
+  };
+  auto node_id = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return i + (nx + 1) * (j + (ny + 1) * k); };
+  Poly tmp, tmp2;
+  std::vector<Poly> faces;
+  std::vector<Plane> face_planes;
+  for (CellId c = 0; c < g.cell_count(); ++c) {
+    if (open_[c] <= 0) continue;
+    const auto idx = g.cell_index(c);
+    std::int64_t nid[8];
+    float val[8];
+    int fluid = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+      nid[corner] = node_id(idx[0] + (corner & 1), idx[1] + (corner >> 1 & 1), idx[2] + (corner >> 2 & 1));
+      val[corner] = nodes[nid[corner]];
+      fluid += val[corner] >= iso;
+    }
+    const std::int32_t fi = faces_of_[c];
+    if (fluid == 0 && fill[c] <= 0) continue;
+    auto node_pos = [&](int corner) {
+      return Vec3{g.plane[0][idx[0] + (corner & 1)], g.plane[1][idx[1] + (corner >> 1 & 1)], g.plane[2][idx[2] + (corner >> 2 & 1)]};
+    };
+    // (node field) -> (free-surface triangles of this cell), marching tetrahedra
+    CellSurface cs;
+    if (fluid > 0 && fluid < 8) {
+      for (const auto& tet : kTets) {
+        int in[4], nin = 0, outv[4], nout = 0;
+        for (int v : tet) (val[v] >= iso ? in[nin++] : outv[nout++]) = v;
+        if (nin == 0 || nout == 0) continue;
+        auto edge = [&](int a, int b) {
+          // Canonical order (lower node id first) gives neighbours bit-identical points.
+          if (nid[b] < nid[a]) std::swap(a, b);
+          const double t = (double(iso) - val[a]) / (double(val[b]) - val[a]);
+          const Vec3 pa = node_pos(a), pb = node_pos(b);
+          return pa + t * (pb - pa);
+        };
+        Vec3 fluid_c{0, 0, 0}, gas_c{0, 0, 0};
+        for (int k = 0; k < nin; ++k) fluid_c = fluid_c + node_pos(in[k]);
+        for (int k = 0; k < nout; ++k) gas_c = gas_c + node_pos(outv[k]);
+        const Vec3 toward_gas = (1.0 / nout) * gas_c - (1.0 / nin) * fluid_c;
+        auto add = [&](Vec3 a, Vec3 b, Vec3 d) {
+          if (dot(cross(b - a, d - a), toward_gas) < 0) std::swap(b, d);
+          cs.free.push_back({a, b, d});
+        };
+        if (nin == 1) add(edge(in[0], outv[0]), edge(in[0], outv[1]), edge(in[0], outv[2]));
+        else if (nout == 1) add(edge(outv[0], in[0]), edge(outv[0], in[1]), edge(outv[0], in[2]));
+        else {
+          const Vec3 p0 = edge(in[0], outv[0]), p1 = edge(in[1], outv[0]), p2 = edge(in[1], outv[1]), p3 = edge(in[0], outv[1]);
+          add(p0, p1, p2);
+          add(p0, p2, p3);
+        }
+      }
+    }
+    if (fi < 0) {
+      // A plain voxel: its free surface as it is.
+      for (const auto& t : cs.free) emit(t, SurfacePart::FreeSurface);
+      continue;
+    }
+    const auto& cf = cell_faces_[fi];
+    faces.clear();
+    face_planes.clear();
+    for (std::uint32_t f = 0; f < cf.count; ++f) {
+      const auto& face = mesh_.faces[faces_[cf.first + f]];
+      faces.emplace_back(mesh_.points.begin() + std::ptrdiff_t(face.first_point),
+                         mesh_.points.begin() + std::ptrdiff_t(face.first_point + face.point_count));
+      face_planes.push_back({face.vector_area, dot(face.vector_area, faces.back()[0])});
+    }
+    auto inside_solid = [&](const Vec3& p) {
+      std::size_t best = 0;
+      double best_d = INFINITY;
+      for (std::size_t f = 0; f < faces.size(); ++f) {
+        const double d = distance_to_polygon(p, faces[f], face_planes[f]);
+        if (d < best_d) best_d = d, best = f;
+      }
+      return face_planes[best].at(p) <= 0;
+    };
+    // (free surface, body faces) -> free surface on the solid side (paper fig. 9)
+    std::vector<Plane> free_planes;
+    for (const auto& t : cs.free) {
+      tmp = t;
+      const Plane tp = plane_of(t);
+      free_planes.push_back(tp);
+      for (std::size_t f = 0; f < faces.size() && !tmp.empty(); ++f)
+        if (polygons_intersect(tmp, plane_of(tmp), faces[f], face_planes[f])) {
+          clip(tmp, face_planes[f], tmp2);
+          tmp.swap(tmp2);
+        }
+      if (tmp.empty() || !inside_solid(centroid(tmp))) continue;
+      for (const auto& q : tmp) {
+        // How far outside the part this point is: signed distance to the nearest body face.
+        std::size_t best = 0;
+        double best_d = INFINITY;
+        for (std::size_t f = 0; f < faces.size(); ++f) {
+          const double d = distance_to_polygon(q, faces[f], face_planes[f]);
+          if (d < best_d) best_d = d, best = f;
+        }
+        out.max_outside = std::max(out.max_outside, face_planes[best].at(q) / norm(face_planes[best].n) / h_min);
+      }
+      emit(tmp, SurfacePart::FreeSurface);
+    }
+    // (body faces, free surface) -> wetted wall on the fluid side
+    auto fluid_at = [&](const Vec3& p) {
+      double v = 0;
+      for (int corner = 0; corner < 8; ++corner) {
+        double w = 1;
+        for (int a = 0; a < 3; ++a) {
+          const double t = (p[a] - g.plane[a][idx[a]]) / g.spacing[a];
+          w *= (corner >> a & 1) ? t : 1 - t;
+        }
+        v += w * val[corner];
+      }
+      return v >= iso;
+    };
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      tmp = faces[f];
+      for (std::size_t m = 0; m < cs.free.size() && !tmp.empty(); ++m)
+        if (polygons_intersect(tmp, plane_of(tmp), cs.free[m], free_planes[m])) {
+          clip(tmp, free_planes[m], tmp2);
+          tmp.swap(tmp2);
+        }
+      if (!tmp.empty() && fluid_at(centroid(tmp))) emit(tmp, SurfacePart::WettedWall);
+    }
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Quality figures: enclosed volume, open edges, containment of the free surface.
+  const Vec3 o = g.origin;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  std::map<Vec3, std::uint32_t> weld;
+  double six_v = 0;
+  for (const auto& poly : out.polygons) {
+    std::vector<std::uint32_t> ids;
+    for (std::uint32_t k = 0; k < poly.count; ++k) {
+      const Vec3& p = out.points[poly.first + k];
+      ids.push_back(weld.try_emplace(p, std::uint32_t(weld.size())).first->second);
+    }
+    for (std::uint32_t k = 1; k + 1 < poly.count; ++k)
+      six_v += dot(out.points[poly.first] - o, cross(out.points[poly.first + k] - o, out.points[poly.first + k + 1] - o));
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      auto a = ids[k], b = ids[(k + 1) % ids.size()];
+      if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  }
+  out.enclosed_volume = six_v / 6;
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t k = 0; k < edges.size();) {
+    std::size_t e = k;
+    while (e < edges.size() && edges[e] == edges[k]) ++e;
+    out.open_edges += (e - k) % 2;
+    k = e;
+  }
+  return out;
+}
+
+namespace {
+
+template <class T>
+void put(std::ostream& o, const T& v) {
+  o.write(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+void commit_text(const std::string& path, const std::string& text) {
+  io::AtomicFile f(path);
+  f.stream() << text;
+  f.commit();
+}
+
+}  // namespace
+
+void write_asm_vtp(const std::string& path, const AsmSurface& s) {
+  io::AtomicFile f(path);
+  auto& o = f.stream();
+  const std::uint64_t np = s.points.size(), nc = s.polygons.size();
+  const std::uint64_t sizes[5] = {24 * np, nc, 8 * np, 8 * nc};
+  std::uint64_t off[4], acc = 0;
+  for (int k = 0; k < 4; ++k) off[k] = acc, acc += 8 + sizes[k];
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+    << "  <PolyData>\n    <Piece NumberOfPoints=\"" << np << "\" NumberOfPolys=\"" << nc << "\">\n"
+    << "      <Points>\n        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"" << off[0] << "\"/>\n      </Points>\n"
+    << "      <CellData Scalars=\"part\">\n        <DataArray type=\"UInt8\" Name=\"part\" format=\"appended\" offset=\"" << off[1] << "\"/>\n      </CellData>\n"
+    << "      <Polys>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"" << off[2] << "\"/>\n"
+    << "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"" << off[3] << "\"/>\n      </Polys>\n"
+    << "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
+  put(o, sizes[0]);
+  o.write(reinterpret_cast<const char*>(s.points.data()), std::streamsize(sizes[0]));
+  put(o, sizes[1]);
+  for (const auto& p : s.polygons) put(o, std::uint8_t(p.part));
+  put(o, sizes[2]);
+  for (std::int64_t i = 0; i < std::int64_t(np); ++i) put(o, i);
+  put(o, sizes[3]);
+  for (const auto& p : s.polygons) put(o, std::int64_t(p.first + p.count));
+  o << "\n  </AppendedData>\n</VTKFile>\n";
+  f.commit();
+}
+
+void write_asm_ply(const std::string& path, const AsmSurface& s) {
+  io::AtomicFile f(path);
+  auto& o = f.stream();
+  o << "ply\nformat binary_little_endian 1.0\nelement vertex " << s.points.size()
+    << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << s.polygons.size()
+    << "\nproperty list uchar int vertex_indices\nproperty uchar part\nend_header\n";
+  for (const auto& p : s.points) put(o, p);
+  for (const auto& p : s.polygons) {
+    put(o, std::uint8_t(std::min<std::uint32_t>(p.count, 255)));
+    for (std::uint32_t k = 0; k < std::min<std::uint32_t>(p.count, 255); ++k) put(o, std::int32_t(p.first + k));
+    put(o, std::uint8_t(p.part));
+  }
+  f.commit();
+}
+
+void write_asm_stl(const std::string& path, const AsmSurface& s) {
+  io::AtomicFile f(path);
+  auto& o = f.stream();
+  std::uint64_t n = 0;
+  for (const auto& p : s.polygons) n += p.count - 2;
+  char header[80] = "cutcell asm surface";
+  o.write(header, 80);
+  put(o, std::uint32_t(n));
+  for (const auto& p : s.polygons)
+    for (std::uint32_t k = 1; k + 1 < p.count; ++k) {
+      const Vec3 a = s.points[p.first], b = s.points[p.first + k], c = s.points[p.first + k + 1];
+      Vec3 nrm = cross(b - a, c - a);
+      const double l = norm(nrm);
+      if (l > 0) nrm = (1 / l) * nrm;
+      for (double v : nrm) put(o, float(v));
+      for (const Vec3* q : {&a, &b, &c})
+        for (double v : *q) put(o, float(v));
+      put(o, std::uint16_t(p.part));
+    }
+  f.commit();
+}
+
+void write_pvd(const std::string& path, const std::vector<std::string>& files) {
+  std::string text = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  for (std::size_t k = 0; k < files.size(); ++k)
+    text += "    <DataSet timestep=\"" + std::to_string(k) + "\" part=\"0\" file=\"" + files[k] + "\"/>\n";
+  commit_text(path, text + "  </Collection>\n</VTKFile>\n");
+}
+
+}  // namespace cutcell::post

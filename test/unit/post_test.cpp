@@ -1,0 +1,128 @@
+// Post-processor: exact level fills, fill sequences and actual shape mapping on analytic shapes.
+#include <cutcell/asm.hpp>
+#include <cutcell/error.hpp>
+#include <cutcell/fill.hpp>
+
+#include "checks.hpp"
+#include "shapes.hpp"
+
+#include <filesystem>
+
+namespace cutcell::test {
+namespace {
+namespace fs = std::filesystem;
+
+struct Meshed {
+  fs::path dir;
+  io::CcmMesh ccm;
+  TriangleMesh surface;
+};
+
+Meshed mesh_to_ccm(const TriangleMesh& m, std::int64_t cells, const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("cutcell-post-" + name + "-" + std::to_string(cells));
+  const auto r = mesh_one(make_body(m), cells_grid(cells));
+  io::write_outputs(r, {dir.string(), 6, 0});
+  return {dir, io::read_ccm((dir / "mesh.ccm").string()), r.bodies.front().mesh};
+}
+
+// Volume of the polyhedron below z = level, straight from its triangles (no grid involved):
+// divergence theorem with F = (0, 0, z - level) over the triangles clipped at the level.
+double volume_below(const TriangleMesh& m, double level) {
+  double v = 0;
+  for (const auto& t : m.triangles) {
+    std::vector<Vec3> poly;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = m.vertices[t[k]];
+      const Vec3& q = m.vertices[t[(k + 1) % 3]];
+      if (p[2] <= level) poly.push_back(p);
+      if ((p[2] <= level) != (q[2] <= level)) poly.push_back(p + ((level - p[2]) / (q[2] - p[2])) * (q - p));
+    }
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
+      const Vec3 s = 0.5 * cross(poly[k] - poly[0], poly[k + 1] - poly[0]);
+      v += s[2] * ((poly[0][2] + poly[k][2] + poly[k + 1][2]) / 3 - level);
+    }
+  }
+  return v;
+}
+
+struct PostCase {
+  std::string name;
+  TriangleMesh mesh;
+  double level;
+};
+
+std::vector<PostCase> post_cases() {
+  return {{"sphere", uv_sphere({0.01, 0.02, 0.03}, 1.0, 24, 48), 0.137},
+          {"torus", transformed(torus({0, 0, 0}, 1.0, 0.35, 24, 48), rotation({1, 0, 0}, 0.4), {0, 0, 0}), -0.05},
+          {"rotated_cube", transformed(box({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}), rotation({1, 2, 3}, 0.7), {0.1, 0.2, 0.3}), 0.41},
+          {"hollow_box", merged(box({0, 0, 0}, {1, 1, 1}), box({0.3, 0.25, 0.35}, {0.7, 0.8, 0.6}), true), 0.5}};
+}
+
+class Post : public ::testing::TestWithParam<int> {};
+
+TEST_P(Post, LevelFillIsExact) {
+  const auto c = post_cases()[GetParam()];
+  const auto m = mesh_to_ccm(c.mesh, 129500, c.name);
+  const post::LevelFiller filler(m.ccm, 2);
+  const double want = volume_below(m.surface, c.level);
+  const auto step = filler.at_level(c.level);
+  EXPECT_NEAR(step.fluid_volume, want, 1e-10 * std::abs(geometry::enclosed_volume(m.surface)));
+  // ... and the level that holds a given volume is found again.
+  EXPECT_NEAR(filler.level_for_volume(want), c.level, 1e-9);
+}
+
+TEST_P(Post, ShapeMappingBoundsTheFluidWithinOnePercent) {
+  const auto c = post_cases()[GetParam()];
+  const auto m = mesh_to_ccm(c.mesh, 129500, c.name);
+  const post::LevelFiller filler(m.ccm, 2);
+  const auto step = filler.at_level(c.level);
+  const post::ShapeMapper mapper(m.ccm, {});
+  const auto s = mapper.map(step.fill);
+  const double want = volume_below(m.surface, c.level);
+  EXPECT_NEAR(s.enclosed_volume, want, 0.01 * want) << "enclosed volume of the free surface and wetted wall";
+  EXPECT_LT(s.max_outside, 1e-9) << "free surface outside the part";
+  std::size_t free = 0, wall = 0;
+  for (const auto& p : s.polygons) (p.part == post::SurfacePart::FreeSurface ? free : wall)++;
+  EXPECT_GT(free, 0u);
+  EXPECT_GT(wall, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, Post, ::testing::Range(0, int(post_cases().size())),
+                         [](const auto& info) { return post_cases()[info.param].name; });
+
+TEST(Post, ShapeMappingConvergesWithRefinement) {
+  const auto sphere = uv_sphere({0.01, 0.02, 0.03}, 1.0, 32, 64);
+  const double level = 0.3;
+  const double want = volume_below(sphere, level);
+  double previous = INFINITY;
+  for (std::int64_t cells : {8000, 64000, 512000}) {
+    const auto m = mesh_to_ccm(sphere, cells, "converge");
+    const auto s = post::ShapeMapper(m.ccm, {}).map(post::LevelFiller(m.ccm, 2).at_level(level).fill);
+    const double err = std::abs(s.enclosed_volume - want) / want;
+    EXPECT_LT(err, previous) << cells << " cells";
+    previous = err;
+  }
+  EXPECT_LT(previous, 0.005);
+}
+
+TEST(Post, SequenceFillsAtConstantVolumeRate) {
+  const auto m = mesh_to_ccm(uv_sphere({0, 0, 0}, 1.0, 16, 32), 20000, "sequence");
+  const auto steps = post::sequence_fill(m.ccm, 2, 4);
+  ASSERT_EQ(steps.size(), 4u);
+  const double total = post::LevelFiller(m.ccm, 2).open_volume();
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(steps[k].fluid_volume, total * (k + 1) / 4, 1e-9 * total);
+  EXPECT_LT(steps[0].level, steps[1].level);
+}
+
+TEST(Post, FillFilesRoundTripAndWrongSizesAreErrors) {
+  const auto m = mesh_to_ccm(uv_sphere({0, 0, 0}, 1.0, 16, 32), 8000, "io");
+  const auto steps = post::sequence_fill(m.ccm, 2, 2);
+  post::write_fill((m.dir / "fill").string(), m.ccm, 2, steps);
+  const auto back = post::read_fill((m.dir / "fill" / "fill_0001.raw").string(), m.ccm.grid, "");
+  EXPECT_EQ(back, steps[0].fill);
+  const auto other = grid_from({0, 0, 0}, {1, 1, 1}, {3, 3, 3});
+  EXPECT_THROW(post::read_fill((m.dir / "fill" / "fill_0001.raw").string(), other, ""), Error);
+}
+
+}  // namespace
+}  // namespace cutcell::test
