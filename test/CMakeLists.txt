@@ -27,5 +27,6 @@ target_compile_definitions(oracle_tests PRIVATE CUTCELL_CGAL_DATA="${CGAL_DATA_D
 gtest_discover_tests(oracle_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS oracle)
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-add_test(NAME cli COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.py $<TARGET_FILE:cutcell> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.py $<TARGET_FILE:cutcell> ${PROJECT_SOURCE_DIR}
+         ${CMAKE_BINARY_DIR}/check-images)
 set_tests_properties(cli PROPERTIES LABELS cli TIMEOUT 600)

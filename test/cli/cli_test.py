@@ -15,6 +15,7 @@ import unittest
 import xml.etree.ElementTree as ET
 
 BIN, SRC = sys.argv[1], sys.argv[2]
+IMAGES = sys.argv[3] if len(sys.argv) > 3 else None  # where the check images go
 MODELS = os.path.join(SRC, "reference_models")
 
 
@@ -190,6 +191,73 @@ class Cli(unittest.TestCase):
         s = json.loads(slurp(os.path.join(out, "summary.json")))
         self.assertEqual(len(s["union"]), 1)
         self.assertAlmostEqual(s["volumes"]["mesh"], 1.0, delta=1e-12)
+
+
+class Post(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="cutcell-post-")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_fill_and_asm_as_a_user_would(self):
+        mesh, fill, out = (os.path.join(self.tmp, d) for d in ("mesh", "fill", "asm"))
+        rc, _, err = run("mesh", os.path.join(MODELS, "casting_pulley.stl"), "--cells", "129500", "-o", mesh, "-q")
+        self.assertEqual(rc, 0, err)
+        rc, _, err = run("fill", os.path.join(mesh, "mesh.ccm"), "--sequence", "4", "-o", fill)
+        self.assertEqual(rc, 0, err)
+        info = json.loads(slurp(os.path.join(fill, "fill.json")))
+        self.assertEqual(len(info["steps"]), 4)
+        vols = [s["fluid_volume"] for s in info["steps"]]
+        self.assertAlmostEqual(vols[-1] / info["open_volume"], 1.0, delta=1e-9)
+        fills = [os.path.join(fill, s["file"]) for s in info["steps"]]
+        rc, _, err = run("asm", os.path.join(mesh, "mesh.ccm"), *fills, "-o", out, "--format", "vtp,ply,stl")
+        self.assertEqual(rc, 0, err)
+        pvd = slurp(os.path.join(out, "asm.pvd"))
+        for k in range(1, 5):
+            name = "asm_%04d" % k
+            self.assertIn(name + ".vtp", pvd)
+            for ext in (".vtp", ".ply", ".stl"):
+                self.assertTrue(os.path.exists(os.path.join(out, name + ext)))
+            _, arr = read_vtk_appended(os.path.join(out, name + ".vtp"))
+            self.assertEqual(set(arr["part"]), {0, 1} if k < 4 else {1})
+        # enclosed volume reported per step follows the fill volumes within 1 %
+        steps = re.findall(r"enclosed volume ([0-9.e+-]+)", err)
+        for got, want in zip(map(float, steps), vols):
+            self.assertAlmostEqual(got / want, 1.0, delta=0.01)
+        if IMAGES:
+            os.makedirs(IMAGES, exist_ok=True)
+            subprocess.run([sys.executable, os.path.join(SRC, "scripts", "render_surface.py"), os.path.join(IMAGES, "asm_pulley.png"),
+                            *[os.path.join(out, "asm_%04d.vtp" % k) for k in range(1, 5)], "--size", "300", "220"], check=True, timeout=300)
+
+    @unittest.skipUnless(IMAGES, "no folder for check images given")
+    def test_casting_check_image(self):
+        """The metal rising in the shipped casting set: look at check-images/asm_casting.png."""
+        mesh, fill, out = (os.path.join(self.tmp, d) for d in ("mesh", "fill", "asm"))
+        models = sorted(os.path.join(MODELS, "casting", f) for f in os.listdir(os.path.join(MODELS, "casting")))
+        self.assertEqual(run("mesh", *models, "--cells", "129500", "-o", mesh, "-q")[0], 0)
+        self.assertEqual(run("fill", os.path.join(mesh, "mesh.ccm"), "--sequence", "6", "-o", fill)[0], 0)
+        fills = [os.path.join(fill, "fill_%04d.raw" % k) for k in range(1, 7)]
+        self.assertEqual(run("asm", os.path.join(mesh, "mesh.ccm"), *fills, "-o", out, "-q")[0], 0)
+        os.makedirs(IMAGES, exist_ok=True)
+        subprocess.run([sys.executable, os.path.join(SRC, "scripts", "render_surface.py"), os.path.join(IMAGES, "asm_casting.png"),
+                        *[os.path.join(out, "asm_%04d.vtp" % k) for k in range(1, 7)]], check=True, timeout=600)
+
+    def test_bad_fill_inputs(self):
+        mesh = os.path.join(self.tmp, "mesh")
+        rc, _, err = run("mesh", os.path.join(MODELS, "sphere_8.stl"), "--cells", "2000", "-o", mesh, "-q")
+        self.assertEqual(rc, 0, err)
+        bad = os.path.join(self.tmp, "bad.raw")
+        spit(bad, b"\0" * 12)
+        rc, _, err = run("asm", os.path.join(mesh, "mesh.ccm"), bad, "-o", os.path.join(self.tmp, "a"))
+        self.assertEqual(rc, 2, err)
+        self.assertIn("bad.raw", err)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "a", "asm.pvd")))
+        spit(bad, b"CUTCELL1")
+        rc, _, err = run("fill", bad, "--level", "0", "-o", os.path.join(self.tmp, "f"))
+        self.assertEqual(rc, 2, err)
+        rc, _, err = run("fill", os.path.join(mesh, "mesh.ccm"), "-o", os.path.join(self.tmp, "f"))
+        self.assertEqual(rc, 1, err)
 
 
 if __name__ == "__main__":
