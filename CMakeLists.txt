@@ -39,6 +39,14 @@ target_include_directories(cutcell_cgal PRIVATE include src)
 target_link_libraries(cutcell_cgal PRIVATE CGAL::CGAL)
 target_precompile_headers(cutcell_cgal PRIVATE src/geometry/cgal_pch.hpp)
 
+# --- the exact path: exact recomputation and the Nef verification (GMP rationals, CGAL Nef) ----------
+add_library(cutcell_exact OBJECT
+  src/exact/exact_cells.cpp
+  src/exact/nef_oracle.cpp
+)
+target_include_directories(cutcell_exact PRIVATE include src)
+target_link_libraries(cutcell_exact PRIVATE CGAL::CGAL PkgConfig::GMP)
+
 # --- the library: every stage, no CGAL headers outside the files above -----------------------------
 add_library(cutcell_lib STATIC
   src/io/stl_reader.cpp
@@ -58,6 +66,7 @@ add_library(cutcell_lib STATIC
   src/post/fill_reader.cpp
   src/post/asm.cpp
   $<TARGET_OBJECTS:cutcell_cgal>
+  $<TARGET_OBJECTS:cutcell_exact>
 )
 target_include_directories(cutcell_lib PUBLIC include PRIVATE src)
 target_link_libraries(cutcell_lib PUBLIC PkgConfig::GMP CGAL::CGAL)

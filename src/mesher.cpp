@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 
 namespace cutcell {
 namespace {
@@ -77,6 +79,20 @@ double body_fraction_cells(const Grid& g, const mesh::Crossings& crossings, cons
   return sum;
 }
 
+// A shift that moves a model far from the origin next to it without rounding a single
+// coordinate: per axis a multiple of 2^k (2^k >= the model's extent), so that v - shift is exact
+// for every vertex (Sterbenz). Models near the origin are not shifted.
+Vec3 local_frame(const Vec3& lo, const Vec3& hi) {
+  Vec3 c{0, 0, 0};
+  for (int a = 0; a < 3; ++a) {
+    const double extent = std::max(hi[a] - lo[a], std::numeric_limits<double>::min());
+    const double unit = std::exp2(std::ceil(std::log2(extent)));
+    const double centre = 0.5 * (lo[a] + hi[a]);
+    if (std::abs(centre) >= 4 * unit) c[a] = std::round(centre / unit) * unit;
+  }
+  return c;
+}
+
 }  // namespace
 
 std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter) {
@@ -94,10 +110,10 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
   return bodies;
 }
 
-MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads,
-                       bool union_bodies) {
+MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, const Reporter& reporter) {
   MeshResult r;
-  r.threads = threads = resolve_threads(threads);
+  const int threads = r.threads = resolve_threads(settings.threads);
+  const GridRequest& request = settings.grid;
   StageClock clock(r, reporter);
   r.bodies = std::move(bodies);
   clock.run("validate", [&] {
@@ -105,7 +121,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
     for (const auto& b : r.bodies) geometry::check_self_intersections(b);
     return 0;
   });
-  if (union_bodies && r.bodies.size() > 1) {
+  if (settings.union_bodies && r.bodies.size() > 1) {
     clock.run("union", [&] {
       r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning);
       if (!r.unions.groups.empty()) {
@@ -122,7 +138,13 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
   for (const auto& c : r.checks) r.mesh_volume += c.volume;
   Vec3 lo, hi;
   model_bounds(r.bodies, lo, hi);
-  r.grid = make_grid(request, lo, hi);
+  r.frame = local_frame(lo, hi);
+  for (auto& b : r.bodies)
+    for (auto& v : b.mesh.vertices) v = v - r.frame;
+  for (int a = 0; a < 3; ++a) lo[a] -= r.frame[a], hi[a] -= r.frame[a];
+  GridRequest local = request;
+  if (local.origin) *local.origin = *local.origin - r.frame;
+  r.grid = make_grid(local, lo, hi);
   const Grid& g = r.grid;
   r.type.assign(g.cell_count(), CellType::Outer);
   r.body.assign(g.cell_count(), 0);
@@ -135,6 +157,22 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
     const auto inside = clock.run("classify", [&] { return classify_by_lines(g, crossings, std::uint16_t(b.id), r); });
     // (body, crossings) -> (cut cells: body faces and fractions)
     r.cells.push_back(clock.run("clip", [&] { return mesh::compute_body_cells(g, b, crossings, threads); }));
+    auto& bc = r.cells.back();
+    for (const auto& c : bc.cells) r.flagged += c.flagged && c.cut;
+    // (flagged cells) -> (their exact values)
+    if (settings.exact_recompute) r.recomputed += clock.run("exact", [&] { return exact::recompute_flagged(g, b, crossings, bc, threads); });
+    // (cut cells as written, verification request) -> (comparison with the exact path or Nef)
+    if (settings.verify != Verify::None) {
+      if (!r.verify) r.verify.emplace();
+      clock.run("verify", [&] {
+        if (settings.verify == Verify::Nef)
+          exact::verify_nef(g, b, bc, settings.tolerance, *r.verify);
+        else
+          exact::verify_exact(g, b, crossings, bc, settings.tolerance, threads, *r.verify);
+        return 0;
+      });
+    }
+
     fraction_cells += body_fraction_cells(g, crossings, r.cells.back(), inside);
   }
   const auto after = geometry::predicate_counts();
@@ -144,7 +182,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, con
   // body holding more of it.
   std::vector<double> best_vf;
   for (const auto& bc : r.cells) {
-    r.candidates += bc.candidates;
+    r.candidates += bc.candidates.size();
     for (const auto& c : bc.cells) {
       auto& t = r.type[c.cell];
       if (c.cut) {
@@ -171,7 +209,7 @@ MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter) {
   const auto t0 = std::chrono::steady_clock::now();
   auto bodies = read_bodies(options.inputs, reporter);
   const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  MeshResult r = mesh_bodies(std::move(bodies), options.grid, reporter, options.threads, options.union_bodies);
+  MeshResult r = mesh_bodies(std::move(bodies), options.settings, reporter);
   r.timings.insert(r.timings.begin(), {"read", read_seconds});
   return r;
 }

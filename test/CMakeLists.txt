@@ -7,11 +7,12 @@ add_executable(unit_tests
   unit/grid_test.cpp
   unit/mesher_test.cpp
   unit/post_test.cpp
+  unit/exact_test.cpp
 )
 target_include_directories(unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(unit_tests PRIVATE cutcell_lib GTest::gtest_main)
 target_compile_definitions(unit_tests PRIVATE CUTCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST)
 
 # Real meshes from Debian's libcgal-demo (installed by scripts/setup), unpacked at configure time.
 set(CGAL_DATA_ARCHIVE /usr/share/doc/libcgal-dev/data.tar.gz)
@@ -24,7 +25,7 @@ add_executable(oracle_tests oracle/exact_oracle.cpp oracle/real_meshes_test.cpp)
 target_include_directories(oracle_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(oracle_tests PRIVATE cutcell_lib CGAL::CGAL GTest::gtest_main)
 target_compile_definitions(oracle_tests PRIVATE CUTCELL_CGAL_DATA="${CGAL_DATA_DIR}/data/meshes")
-gtest_discover_tests(oracle_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS oracle)
+gtest_discover_tests(oracle_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS oracle)
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME cli COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.py $<TARGET_FILE:cutcell> ${PROJECT_SOURCE_DIR}

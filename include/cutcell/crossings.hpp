@@ -14,6 +14,7 @@ struct Crossing {
   double t;               // coordinate along the line
   std::int8_t sign;       // +1 entering the solid when moving along +d, -1 leaving
   std::int8_t winding_before;  // inside state (0 or 1) of the node that starts this edge
+  std::uint32_t triangle;      // the triangle crossed (for the exact path)
 };
 
 // Crossings of all lines along one axis, in CSR form: line l owns crossings[offset[l], offset[l+1]).

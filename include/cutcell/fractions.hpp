@@ -2,6 +2,7 @@
 // Cut cells of one body: clipping of the candidate cells (body faces) and the fractions by
 // dimension, edges -> faces -> cells, so that a face shared by two cells has one value
 // (DESIGN.md "Fractions by dimension"), with the wall rule for surfaces lying on grid planes.
+#include <cutcell/candidates.hpp>
 #include <cutcell/crossings.hpp>
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
@@ -30,6 +31,9 @@ struct CutCell {
   // False when the cell holds only walls (body faces lying in its own faces) or slivers of zero
   // area: then it is a plain full or empty cell (vf snapped to 1 or 0).
   bool cut = true;
+  // The fast path is not sure its round-off is harmless here: a degenerate position needed an
+  // exact predicate, or a body face is a sliver. Such cells are recomputed on the exact path.
+  bool flagged = false;
 };
 
 struct BodyCells {
@@ -37,7 +41,7 @@ struct BodyCells {
   std::vector<CutCell> cells;   // sorted by cell id
   std::vector<BodyFace> faces;  // grouped by cell, in cell order
   std::vector<Vec3> points;
-  std::uint64_t candidates = 0;  // cell-triangle pairs the scan conversion proposed
+  std::vector<CellTriangle> candidates;  // cell-triangle pairs the scan conversion proposed
 };
 
 // Runs on up to `threads` threads; the result does not depend on their number.

@@ -2,6 +2,7 @@
 // The pre-processor as one call: read -> validate -> grid -> crossings -> scan -> clip ->
 // fractions -> classify. Writing the files is separate (writers.hpp) so tests can check results
 // in memory and a failed run never touches the output folder.
+#include <cutcell/exact.hpp>
 #include <cutcell/fractions.hpp>
 #include <cutcell/geometry.hpp>
 #include <cutcell/grid.hpp>
@@ -13,11 +14,21 @@
 
 namespace cutcell {
 
+enum class Verify { None, Exact, Nef };
+
+// How the bodies are meshed (everything but the inputs).
+struct MeshSettings {
+  GridRequest grid;
+  int threads = 0;             // 0: all cores; results are bit-identical for any count
+  bool union_bodies = true;    // false: --no-union, each body meshed on its own
+  bool exact_recompute = true; // recompute the cells the fast path flags on the exact path
+  Verify verify = Verify::None;
+  double tolerance = 1e-9;     // for --verify-exact
+};
+
 struct MeshOptions {
   std::vector<std::string> inputs;
-  GridRequest grid;
-  int threads = 0;  // 0: all cores; results are bit-identical for any count
-  bool union_bodies = true;  // false: --no-union, each body meshed on its own
+  MeshSettings settings;
 };
 
 struct Reporter {
@@ -48,14 +59,23 @@ struct MeshResult {
   std::uint64_t exact_predicates = 0, filtered_predicates = 0;
   std::vector<StageTime> timings;
   int threads = 1;
+  std::size_t flagged = 0, recomputed = 0;  // cells flagged by the fast path, recomputed exactly
+  std::optional<exact::VerifyReport> verify;
+  // The mesher works in a local frame, shifted by `frame` from the input coordinates (exactly:
+  // see local_frame in mesher.cpp); grid and body coordinates above are local, writers add it back.
+  Vec3 frame{0, 0, 0};
 };
 
 // Reads and validates the inputs (one body per file, or per solid block of an ASCII STL).
 std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter);
 // Meshes bodies that are already read and validated.
-// Bodies that intersect are unioned first unless `union_bodies` is false.
-MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& request, const Reporter& reporter, int threads = 0,
-                       bool union_bodies = true);
+// Bodies that intersect are unioned first unless settings.union_bodies is false.
+MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, const Reporter& reporter);
+inline MeshResult mesh_bodies(std::vector<Body> bodies, const GridRequest& grid, const Reporter& reporter) {
+  MeshSettings s;
+  s.grid = grid;
+  return mesh_bodies(std::move(bodies), s, reporter);
+}
 // Both, with the validation (topology, self-intersections, bodies disjoint).
 MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter);
 

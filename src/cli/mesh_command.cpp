@@ -31,7 +31,11 @@ po::options_description mesh_options() {
       ("precision", po::value<std::string>()->default_value("6"), "digits after the decimal point in cells.txt")
       ("threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores; results are identical for any count")
       ("no-union", "mesh each body on its own even where bodies overlap (one cells.txt row per body and cell)")
-      ("verify-exact", po::value<std::string>()->implicit_value("on"), "check the fast path against the exact path (not implemented yet: refused)")
+      ("verify-exact", po::value<std::string>()->implicit_value("exact"),
+       "compare every cut cell of the fast path with the exact path (=exact, the default) or with a CGAL Nef polyhedron\n"
+       "intersection of the cell box and the solid (=nef: slow, for small models); exit code 3 if any value deviates")
+      ("tolerance", po::value<std::string>()->default_value("1e-9"), "largest deviation --verify-exact accepts")
+      ("no-exact-recompute", "keep the fast path's values in the cells it flags instead of recomputing them exactly")
       ("quiet,q", "no progress messages (warnings and errors are still printed)");
   return o;
 }
@@ -82,14 +86,14 @@ int mesh_command(const std::vector<std::string>& args) {
     return 0;
   }
   if (!vm.count("input")) fail(ErrorKind::Usage, "no input model given (try `cutcell mesh --help`)");
-  if (vm.count("verify-exact")) fail(ErrorKind::Usage, "--verify-exact is not implemented yet (the exact path is a later issue)");
   MeshOptions options;
   options.inputs = vm["input"].as<std::vector<std::string>>();
-  if (vm.count("cells")) options.grid.cells = parse_integer("cells", vm["cells"].as<std::string>(), 1);
-  if (vm.count("dx")) options.grid.dx = parse_numbers("dx", vm["dx"].as<std::string>(), 1)[0];
+  GridRequest& grid = options.settings.grid;
+  if (vm.count("cells")) grid.cells = parse_integer("cells", vm["cells"].as<std::string>(), 1);
+  if (vm.count("dx")) grid.dx = parse_numbers("dx", vm["dx"].as<std::string>(), 1)[0];
   if (vm.count("origin")) {
     auto v = parse_numbers("origin", vm["origin"].as<std::string>(), 3);
-    options.grid.origin = Vec3{v[0], v[1], v[2]};
+    grid.origin = Vec3{v[0], v[1], v[2]};
   }
   if (vm.count("dims")) {
     auto v = parse_numbers("dims", vm["dims"].as<std::string>(), 3);
@@ -98,10 +102,19 @@ int mesh_command(const std::vector<std::string>& args) {
       if (v[a] != std::floor(v[a]) || v[a] < 1) fail(ErrorKind::Usage, "--dims takes three positive integers");
       d[a] = std::int64_t(v[a]);
     }
-    options.grid.dims = d;
+    grid.dims = d;
   }
-  options.threads = int(parse_integer("threads", vm["threads"].as<std::string>(), 0));
-  options.union_bodies = vm.count("no-union") == 0;
+  options.settings.threads = int(parse_integer("threads", vm["threads"].as<std::string>(), 0));
+  options.settings.union_bodies = vm.count("no-union") == 0;
+  options.settings.exact_recompute = vm.count("no-exact-recompute") == 0;
+  if (vm.count("verify-exact")) {
+    const std::string how = vm["verify-exact"].as<std::string>();
+    if (how == "exact") options.settings.verify = Verify::Exact;
+    else if (how == "nef") options.settings.verify = Verify::Nef;
+    else fail(ErrorKind::Usage, "--verify-exact takes 'exact' or 'nef', got '" + how + "'");
+  }
+  options.settings.tolerance = parse_numbers("tolerance", vm["tolerance"].as<std::string>(), 1)[0];
+  if (!(options.settings.tolerance >= 0)) fail(ErrorKind::Usage, "--tolerance must not be negative");
   io::OutputOptions out;
   out.dir = vm["output"].as<std::string>();
   out.precision = int(parse_integer("precision", vm["precision"].as<std::string>(), 1));
@@ -126,6 +139,18 @@ int mesh_command(const std::vector<std::string>& args) {
                (long long)result.grid.cell_count(), (long long)result.grid.dims[0], (long long)result.grid.dims[1],
                (long long)result.grid.dims[2], (long long)result.cut, (long long)result.inner, result.fraction_volume,
                result.mesh_volume, rel, elapsed(), out.dir.c_str());
+  if (result.verify) {
+    const auto& v = *result.verify;
+    std::fprintf(stderr, "cutcell: verify-exact (%s): %zu cut cells, largest deviation vf %.3e, af %.3e; %zu value(s) over %.1e; %.2f s\n",
+                 v.method.c_str(), v.cells, v.max_vf, v.max_af, v.over_tolerance.size(), options.settings.tolerance, v.seconds);
+    for (std::size_t k = 0; k < std::min<std::size_t>(v.over_tolerance.size(), 20); ++k) {
+      const auto& d = v.over_tolerance[k];
+      const auto idx = result.grid.cell_index(d.cell);
+      std::fprintf(stderr, "cutcell:   cell %lld %lld %lld body %d %s fast %.17g exact %.17g\n", (long long)idx[0], (long long)idx[1],
+                   (long long)idx[2], d.body, d.quantity.c_str(), d.fast, d.exact);
+    }
+    if (!v.over_tolerance.empty()) return int(ErrorKind::Geometry);
+  }
   return 0;
 }
 

@@ -52,6 +52,8 @@ struct ThreadCounts {
 thread_local ThreadCounts t_counts;
 }  // namespace
 
+std::uint64_t thread_exact_count() { return t_counts.exact; }
+
 PredicateCounts predicate_counts() { return {g_filtered.load() + t_counts.filtered, g_exact.load() + t_counts.exact}; }
 
 int orient2d(double ax, double ay, double bx, double by, double cx, double cy) {

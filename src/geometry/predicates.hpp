@@ -15,6 +15,8 @@ struct PredicateCounts {
   std::uint64_t filtered = 0, exact = 0;
 };
 PredicateCounts predicate_counts();
+// Exact fallbacks run so far on the calling thread (to flag the cells that needed them).
+std::uint64_t thread_exact_count();
 
 // sign((b-a) x (c-a)) for 2D points given as (x, y) pairs: +1 counter-clockwise, 0 collinear.
 int orient2d(double ax, double ay, double bx, double by, double cx, double cy);

@@ -1,6 +1,8 @@
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
 
+#include <gmpxx.h>
+
 #include <algorithm>
 #include <numeric>
 #include <sstream>
@@ -45,12 +47,15 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
 }  // namespace
 
 double enclosed_volume(const TriangleMesh& m) {
-  if (m.vertices.empty()) return 0;
-  const Vec3 o = m.vertices.front();
-  double six_v = 0;
-  for (const auto& t : m.triangles)
-    six_v += dot(m.vertices[t[0]] - o, cross(m.vertices[t[1]] - o, m.vertices[t[2]] - o));
-  return six_v / 6;
+  // Exact (rational) sum, rounded once: thin parts make the floating-point sum cancel badly, and
+  // this value is what the volume check compares against.
+  mpq_class six_v = 0;
+  for (const auto& t : m.triangles) {
+    const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
+    const mpq_class ax(a[0]), ay(a[1]), az(a[2]), bx(b[0]), by(b[1]), bz(b[2]), cx(c[0]), cy(c[1]), cz(c[2]);
+    six_v += ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx);
+  }
+  return mpq_class(six_v / 6).get_d();
 }
 
 double surface_area(const TriangleMesh& m) {

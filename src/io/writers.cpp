@@ -73,7 +73,8 @@ std::string full(double v) {
 
 void write_cells_txt(const MeshResult& r, const std::vector<RecordRef>& refs, int precision, std::ostream& o) {
   const Grid& g = r.grid;
-  o << "coordinate : " << full(g.origin[0]) << " " << full(g.origin[1]) << " " << full(g.origin[2]) << "\n";
+  const Vec3 origin = g.origin + r.frame;
+  o << "coordinate : " << full(origin[0]) << " " << full(origin[1]) << " " << full(origin[2]) << "\n";
   o << "Number of Voxel information : " << g.dims[0] << " " << g.dims[1] << " " << g.dims[2] << "\n";
   o << "Size of Voxel : " << full(g.spacing[0]) << " " << full(g.spacing[1]) << " " << full(g.spacing[2]) << "\n";
   o << "Number of Cast Voxel : " << (r.inner + r.cut) << "\n";
@@ -164,8 +165,9 @@ void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merge
   std::vector<std::string> elements;
   offsets_into(arrays, elements);
   o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+  const Vec3 origin = g.origin + r.frame;
   o << "  <ImageData WholeExtent=\"0 " << g.dims[0] << " 0 " << g.dims[1] << " 0 " << g.dims[2] << "\" Origin=\""
-    << full(g.origin[0]) << " " << full(g.origin[1]) << " " << full(g.origin[2]) << "\" Spacing=\"" << full(g.spacing[0]) << " "
+    << full(origin[0]) << " " << full(origin[1]) << " " << full(origin[2]) << "\" Spacing=\"" << full(g.spacing[0]) << " "
     << full(g.spacing[1]) << " " << full(g.spacing[2]) << "\">\n";
   o << "    <Piece Extent=\"0 " << g.dims[0] << " 0 " << g.dims[1] << " 0 " << g.dims[2] << "\">\n";
   o << "      <CellData Scalars=\"type\">\n";
@@ -187,7 +189,7 @@ void write_surface_vtp(const MeshResult& r, std::ostream& o) {
                             for (const auto& bc : r.cells)
                               for (const auto& f : bc.faces)
                                 if (drawable(f))
-                                  for (std::uint32_t k = 0; k < f.point_count; ++k) put(s, bc.points[f.first_point + k]);
+                                  for (std::uint32_t k = 0; k < f.point_count; ++k) put(s, bc.points[f.first_point + k] + r.frame);
                           }});
   poly_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"connectivity\"", 8 * points, [&](Sink& s) {
                            for (std::int64_t i = 0; i < std::int64_t(points); ++i) put(s, i);
@@ -239,7 +241,7 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
   o.bytes("CUTCELL1", 8);
   put(o, std::uint32_t(1));
   put(o, std::uint32_t(r.bodies.size()));
-  for (double v : g.origin) put(o, v);
+  for (double v : g.origin + r.frame) put(o, v);
   for (double v : g.spacing) put(o, v);
   for (auto v : g.dims) put(o, std::int64_t(v));
   put(o, std::uint64_t(refs.size()));
@@ -268,13 +270,13 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
       for (double v : f.vector_area) put(o, v);
     }
   for (const auto& bc : r.cells)
-    for (const auto& p : bc.points) put(o, p);
+    for (const auto& p : bc.points) put(o, p + r.frame);
 }
 
 void write_summary_json(const MeshResult& r, double total_seconds, std::ostream& o) {
   const Grid& g = r.grid;
   auto vec = [](const auto& v) { return "[" + full(double(v[0])) + ", " + full(double(v[1])) + ", " + full(double(v[2])) + "]"; };
-  o << "{\n  \"grid\": {\"origin\": " << vec(g.origin) << ", \"spacing\": " << vec(g.spacing) << ", \"dims\": ["
+  o << "{\n  \"grid\": {\"origin\": " << vec(g.origin + r.frame) << ", \"spacing\": " << vec(g.spacing) << ", \"dims\": ["
     << g.dims[0] << ", " << g.dims[1] << ", " << g.dims[2] << "], \"cells\": " << g.cell_count() << "},\n";
   o << "  \"bodies\": [";
   for (std::size_t b = 0; b < r.bodies.size(); ++b) {
@@ -298,7 +300,13 @@ void write_summary_json(const MeshResult& r, double total_seconds, std::ostream&
     << ", \"relative_difference\": " << full(rel) << "},\n";
   o << "  \"max_closure\": " << full(r.max_closure) << ",\n";
   o << "  \"predicates\": {\"filtered\": " << r.filtered_predicates << ", \"exact\": " << r.exact_predicates << "},\n";
-  o << "  \"exact_path\": {\"flagged_cells\": 0, \"recomputed_cells\": 0, \"note\": \"topology is decided by exact predicates; the exact recomputation path is not implemented yet\"},\n";
+  o << "  \"exact_path\": {\"flagged_cells\": " << r.flagged << ", \"recomputed_cells\": " << r.recomputed << "},\n";
+  if (r.verify) {
+    const auto& v = *r.verify;
+    o << "  \"verify\": {\"method\": \"" << v.method << "\", \"cells\": " << v.cells << ", \"max_vf_deviation\": " << full(v.max_vf)
+      << ", \"max_af_deviation\": " << full(v.max_af) << ", \"over_tolerance\": " << v.over_tolerance.size()
+      << ", \"seconds\": " << full(v.seconds) << "},\n";
+  }
   o << "  \"timings\": {";
   for (std::size_t i = 0; i < r.timings.size(); ++i) o << (i ? ", " : "") << "\"" << r.timings[i].stage << "\": " << full(r.timings[i].seconds);
   o << ", \"total\": " << full(total_seconds) << "}\n}\n";

@@ -66,7 +66,7 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::size_t t_begin
         const std::int64_t m = crossing_interval(grid, t, d, B, C, x);
         const double tc = std::clamp(x, grid.plane[d][m], grid.plane[d][m + 1]);
         // Normal component along d positive: moving +d leaves the solid.
-        out.push_back({grid.line_id(d, j, k), Crossing{m, tc, std::int8_t(-s), 0}});
+        out.push_back({grid.line_id(d, j, k), Crossing{m, tc, std::int8_t(-s), 0, ti}});
       }
   }
 }

@@ -18,6 +18,7 @@ struct LowFaces {
   CellId cell;
   std::array<double, 3> green{};
   std::array<double, 3> wall{};
+  bool degenerate = false;  // its clipping needed exact predicates
 };
 
 struct Piece {
@@ -62,8 +63,8 @@ class CellBuilder {
     BodyCells out;
     out.body = body_.id;
     // (triangles) -> (cell, triangle) candidates
-    const auto candidates = find_candidates(grid_, body_.mesh, threads);
-    out.candidates = candidates.size();
+    out.candidates = find_candidates(grid_, body_.mesh, threads);
+    const auto& candidates = out.candidates;
     // (candidates) -> (pieces, low-face sums), in chunks that end where a cell ends
     std::vector<std::size_t> bounds{0};
     for (std::size_t i = kGrain; i < candidates.size(); i += kGrain) {
@@ -141,6 +142,7 @@ class CellBuilder {
     const Vec3 low{grid_.plane[0][idx[0]], grid_.plane[1][idx[1]], grid_.plane[2][idx[2]]};
     LowFaces lf{id};
     bool any = false;
+    const std::uint64_t exact_before = geometry::thread_exact_count();
     for (std::size_t c = b; c < e; ++c) {
       const std::uint32_t tri = cand[c].triangle;
       const TriangleView t = TriangleView::of(body_.mesh, tri);
@@ -177,6 +179,7 @@ class CellBuilder {
       }
       out.pieces.push_back(piece);
     }
+    lf.degenerate = geometry::thread_exact_count() != exact_before;
     if (any) out.lows.push_back(lf);
   }
 
@@ -218,7 +221,9 @@ class CellBuilder {
       three_v += piece.p_dot_s;
       closure = closure + piece.face.vector_area;
       const double face_scale = h[0] * h[1] + h[1] * h[2] + h[2] * h[0];
-      if (!piece.on_face && norm(piece.face.vector_area) > 1e-13 * face_scale) cut = true;
+      const double area = norm(piece.face.vector_area);
+      if (!piece.on_face && area > 1e-13 * face_scale) cut = true;
+      if (area > 0 && area < 1e-8 * face_scale) cell.flagged = true;
     }
     for (int a = 0; a < 3; ++a) {
       const int u = next_axis(a), v = next_axis(u);
@@ -234,7 +239,13 @@ class CellBuilder {
     cell.vf = three_v / 3 / volume;
     cell.closure = norm(closure) / std::cbrt(volume * volume);
     cell.cut = cut;
+    {
+      auto it = std::lower_bound(lows_.begin(), lows_.end(), id, [](const LowFaces& l, CellId x) { return l.cell < x; });
+      if (it != lows_.end() && it->cell == id && it->degenerate) cell.flagged = true;
+    }
     if (!cut) cell.vf = cell.vf > 0.5 ? 1.0 : 0.0;
+    // Thin remains are differences of nearly equal terms: their relative error is large.
+    if (cut && (cell.vf < 1e-4 || cell.vf > 1 - 1e-4)) cell.flagged = true;
     out.cells.push_back(cell);
   }
 

@@ -163,7 +163,10 @@ TEST(Union, TouchingCubesAreJoined) {
 
 TEST(Union, NoUnionMeshesEachBodyOnItsOwn) {
   std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({0.5, 0.25, 0.125}, {2.1, 1.5, 0.75}), 2, "b")};
-  const auto r = mesh_bodies(bodies, cells_grid(20000), silent(), 0, false);
+  MeshSettings s;
+  s.grid = cells_grid(20000);
+  s.union_bodies = false;
+  const auto r = mesh_bodies(bodies, s, silent());
   ASSERT_EQ(r.cells.size(), 2u);
   EXPECT_NEAR(r.mesh_volume, 1.0 + 1.6 * 1.25 * 0.625, 1e-12);
   EXPECT_NEAR(r.fraction_volume, r.mesh_volume, 1e-12 * r.mesh_volume);

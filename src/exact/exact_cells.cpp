@@ -1,0 +1,233 @@
+#include <cutcell/clip.hpp>
+#include <cutcell/exact.hpp>
+#include <cutcell/parallel.hpp>
+
+#include <gmpxx.h>
+
+#include <algorithm>
+#include <chrono>
+
+namespace cutcell::exact {
+namespace {
+
+using Q = mpq_class;
+using QVec = std::array<Q, 3>;
+
+QVec exact(const Vec3& v) { return {Q(v[0]), Q(v[1]), Q(v[2])}; }
+
+QVec qcross(const QVec& p, const QVec& q) {
+  return {p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]};
+}
+
+QVec qsub(const QVec& p, const QVec& q) { return {p[0] - q[0], p[1] - q[1], p[2] - q[2]}; }
+
+// The exact point a clipped vertex stands for, from how it was made (never from its rounding).
+QVec exact_point(const mesh::TriangleView& t, const mesh::ClipVertex& v) {
+  switch (v.kind) {
+    case mesh::ClipVertex::kCorner:
+      return exact(*t.corner[v.index]);
+    case mesh::ClipVertex::kEdge: {
+      const QVec p0 = exact(*t.corner[v.index]), p1 = exact(*t.corner[(v.index + 1) % 3]);
+      const int a = v.axis1;
+      const Q s = (Q(v.value1) - p0[a]) / (p1[a] - p0[a]);
+      QVec p;
+      for (int k = 0; k < 3; ++k) p[k] = p0[k] + s * (p1[k] - p0[k]);
+      p[a] = v.value1;
+      return p;
+    }
+    case mesh::ClipVertex::kLine: {
+      const QVec p0 = exact(*t.corner[0]), p1 = exact(*t.corner[1]), p2 = exact(*t.corner[2]);
+      const QVec n = qcross(qsub(p1, p0), qsub(p2, p0));
+      const int a = v.axis1, b = v.axis2, c = 3 - a - b;
+      QVec p;
+      p[a] = v.value1;
+      p[b] = v.value2;
+      p[c] = p0[c] - (n[a] * (p[a] - p0[a]) + n[b] * (p[b] - p0[b])) / n[c];
+      return p;
+    }
+  }
+  return {};
+}
+
+// What one cell's own pieces contribute, exactly.
+struct ExactPieces {
+  std::array<Q, 3> green, wall;  // on the cell's low faces, as in the fast path
+  Q p_dot_s_kept;                // pieces that stay in the cell
+  std::array<Q, 3> p_dot_s_moved_down;  // walls handed to the lower neighbour along a (in this cell's frame)
+  std::array<Q, 3> s_moved_down;        // their vector-area component a
+};
+
+}  // namespace
+
+struct ExactCells::Impl {
+  const Grid& grid;
+  const Body& body;
+  const mesh::Crossings& crossings;
+  const std::vector<mesh::CellTriangle>& candidates;
+  std::array<std::int64_t, 3> stride;
+
+  ExactPieces clip(CellId id) const {
+    ExactPieces out;
+    const auto idx = grid.cell_index(id);
+    const QVec low{Q(grid.plane[0][idx[0]]), Q(grid.plane[1][idx[1]]), Q(grid.plane[2][idx[2]])};
+    auto [b, e] = std::equal_range(candidates.begin(), candidates.end(), mesh::CellTriangle{id, 0},
+                                   [](const mesh::CellTriangle& x, const mesh::CellTriangle& y) { return x.cell < y.cell; });
+    mesh::ClippedPolygon poly, scratch;
+    for (auto it = b; it != e; ++it) {
+      const auto t = mesh::TriangleView::of(body.mesh, it->triangle);
+      if (!mesh::clip_triangle_to_cell(grid, t, idx, poly, scratch)) continue;
+      std::vector<QVec> q;
+      for (const auto& v : poly.vertices) q.push_back(qsub(exact_point(t, v), low));
+      QVec s{0, 0, 0};
+      const std::size_t n = q.size();
+      for (std::size_t k = 0; k < n; ++k) {
+        const QVec& q0 = q[k];
+        const QVec& q1 = q[(k + 1) % n];
+        const QVec c = qcross(q0, q1);
+        for (int a = 0; a < 3; ++a) s[a] += c[a] / 2;
+        const auto& sup = poly.supports[k];
+        if (sup.plane_axis >= 0 && sup.value == grid.plane[sup.plane_axis][idx[sup.plane_axis]]) {
+          const int a = sup.plane_axis, u = next_axis(a), v = next_axis(u);
+          out.green[a] += q0[u] * q1[v] - q0[v] * q1[u];
+        }
+      }
+      const Q pS = q[0][0] * s[0] + q[0][1] * s[1] + q[0][2] * s[2];
+      int wall_axis = -1;
+      for (int a = 0; a < 3 && wall_axis < 0; ++a)
+        if ((*t.corner[0])[a] == grid.plane[a][idx[a]] && (*t.corner[1])[a] == grid.plane[a][idx[a]] &&
+            (*t.corner[2])[a] == grid.plane[a][idx[a]])
+          wall_axis = a;
+      if (wall_axis >= 0 && t.normal_sign[wall_axis] > 0) {
+        out.wall[wall_axis] += s[wall_axis];
+        out.p_dot_s_moved_down[wall_axis] += pS;
+        out.s_moved_down[wall_axis] += s[wall_axis];
+      } else {
+        out.p_dot_s_kept += pS;
+      }
+    }
+    return out;
+  }
+
+  Q edge_length(int d, std::int64_t n1, std::int64_t n2, std::int64_t interval) const {
+    const auto& lc = crossings.lines[d];
+    const std::int64_t line = grid.line_id(d, n1, n2);
+    auto b = lc.crossings.begin() + lc.offset[line], e = lc.crossings.begin() + lc.offset[line + 1];
+    auto it = std::lower_bound(b, e, interval, [](const mesh::Crossing& c, std::int64_t n) { return c.interval < n; });
+    if (it == e) return 0;
+    const Q lo(grid.plane[d][interval]), h = Q(grid.plane[d][interval + 1]) - lo;
+    Q length = it->winding_before ? h : Q(0);
+    const int u = next_axis(d), v = next_axis(u);
+    for (; it != e && it->interval == interval; ++it) {
+      const auto t = mesh::TriangleView::of(body.mesh, it->triangle);
+      mesh::ClipVertex lv;
+      lv.kind = mesh::ClipVertex::kLine;
+      int a = u, bb = v;
+      double A = grid.plane[u][n1], B = grid.plane[v][n2];
+      if (bb < a) std::swap(a, bb), std::swap(A, B);
+      lv.axis1 = std::int8_t(a), lv.axis2 = std::int8_t(bb), lv.value1 = A, lv.value2 = B;
+      const Q tc = exact_point(t, lv)[d];
+      length += it->sign * (h - (tc - lo));
+    }
+    return length;
+  }
+
+  Q face_area(int a, std::int64_t p, std::int64_t j, std::int64_t k, const ExactPieces* plus) const {
+    const int b = next_axis(a), c = next_axis(b);
+    const Q hb = Q(grid.plane[b][j + 1]) - grid.plane[b][j], hc = Q(grid.plane[c][k + 1]) - grid.plane[c][k];
+    Q twice = hb * edge_length(c, p, j + 1, k) + hc * edge_length(b, k + 1, p, j);
+    Q wall = 0;
+    if (plus) twice += plus->green[a], wall = plus->wall[a];
+    return twice / 2 - wall;
+  }
+
+  CellValues compute(CellId id) const {
+    const auto idx = grid.cell_index(id);
+    const ExactPieces own = clip(id);
+    Q three_v = own.p_dot_s_kept;
+    CellValues out;
+    for (int a = 0; a < 3; ++a) {
+      const int u = next_axis(a), v = next_axis(u);
+      const Q h = Q(grid.plane[a][idx[a] + 1]) - grid.plane[a][idx[a]];
+      const Q full = (Q(grid.plane[u][idx[u] + 1]) - grid.plane[u][idx[u]]) * (Q(grid.plane[v][idx[v] + 1]) - grid.plane[v][idx[v]]);
+      ExactPieces upper;
+      const bool has_upper = idx[a] + 1 < grid.dims[a];
+      if (has_upper) {
+        upper = clip(id + stride[a]);
+        // Walls the upper neighbour hands down: in this cell's frame p shifts by h along a.
+        three_v += upper.p_dot_s_moved_down[a] + h * upper.s_moved_down[a];
+      }
+      const Q lo = face_area(a, idx[a], idx[u], idx[v], &own);
+      const Q hi = face_area(a, idx[a] + 1, idx[u], idx[v], has_upper ? &upper : nullptr);
+      out.af[2 * a] = Q(lo / full).get_d();
+      out.af[2 * a + 1] = Q(hi / full).get_d();
+      three_v += h * hi;
+    }
+    const Q volume = (Q(grid.plane[0][idx[0] + 1]) - grid.plane[0][idx[0]]) * (Q(grid.plane[1][idx[1] + 1]) - grid.plane[1][idx[1]]) *
+                     (Q(grid.plane[2][idx[2] + 1]) - grid.plane[2][idx[2]]);
+    out.vf = Q(three_v / 3 / volume).get_d();
+    return out;
+  }
+};
+
+ExactCells::ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const std::vector<mesh::CellTriangle>& candidates)
+    : impl_(new Impl{grid, body, crossings, candidates, {1, grid.dims[0], grid.dims[0] * grid.dims[1]}}) {}
+ExactCells::~ExactCells() = default;
+CellValues ExactCells::compute(CellId cell) const { return impl_->compute(cell); }
+
+std::size_t recompute_flagged(const Grid& grid, const Body& body, const mesh::Crossings& crossings, mesh::BodyCells& cells, int threads) {
+  std::vector<std::size_t> flagged;
+  for (std::size_t i = 0; i < cells.cells.size(); ++i)
+    if (cells.cells[i].flagged && cells.cells[i].cut) flagged.push_back(i);
+  if (flagged.empty()) return 0;
+  const ExactCells ex(grid, body, crossings, cells.candidates);
+  std::vector<CellValues> values(flagged.size());
+  parallel_for(flagged.size(), threads, [&](std::size_t k) { values[k] = ex.compute(cells.cells[flagged[k]].cell); });
+  const std::array<std::int64_t, 3> stride{1, grid.dims[0], grid.dims[0] * grid.dims[1]};
+  for (std::size_t k = 0; k < flagged.size(); ++k) {
+    auto& c = cells.cells[flagged[k]];
+    c.vf = values[k].vf;
+    c.af = values[k].af;
+    const auto idx = grid.cell_index(c.cell);
+    for (int d = 0; d < 6; ++d) {
+      const int a = d / 2, side = d % 2 ? 1 : -1;
+      if (idx[a] + side < 0 || idx[a] + side >= grid.dims[a]) continue;
+      const CellId n = c.cell + side * stride[a];
+      auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), n, [](const mesh::CutCell& x, CellId v) { return x.cell < v; });
+      if (it != cells.cells.end() && it->cell == n) it->af[d ^ 1] = c.af[d];
+    }
+  }
+  return flagged.size();
+}
+
+void verify_exact(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const mesh::BodyCells& cells, double tolerance,
+                  int threads, VerifyReport& report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  report.method = "exact";
+  const ExactCells ex(grid, body, crossings, cells.candidates);
+  std::vector<const mesh::CutCell*> cut;
+  for (const auto& c : cells.cells)
+    if (c.cut) cut.push_back(&c);
+  std::vector<CellValues> values(cut.size());
+  const auto bounds = chunk_bounds(cut.size(), 64);
+  parallel_for(bounds.size() - 1, threads, [&](std::size_t ch) {
+    for (std::size_t k = bounds[ch]; k < bounds[ch + 1]; ++k) values[k] = ex.compute(cut[k]->cell);
+  });
+  for (std::size_t k = 0; k < cut.size(); ++k) {
+    const auto& c = *cut[k];
+    ++report.cells;
+    auto check = [&](const std::string& q, double fast, double exact, double& max) {
+      const double d = std::abs(fast - exact);
+      max = std::max(max, d);
+      if (d > tolerance) report.over_tolerance.push_back({c.cell, body.id, q, fast, exact});
+    };
+    check("vf", c.vf, values[k].vf, report.max_vf);
+    for (int d = 0; d < 6; ++d) check("af[" + std::to_string(d) + "]", c.af[d], values[k].af[d], report.max_af);
+    // A cut cell the exact path finds empty or full, with no partial face, is classified otherwise.
+    const bool trivially_full_or_empty = (values[k].vf == 0 || values[k].vf == 1) &&
+                                         std::all_of(values[k].af.begin(), values[k].af.end(), [&](double a) { return a == values[k].vf; });
+    report.classification_mismatches += trivially_full_or_empty;
+  }
+  report.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace cutcell::exact

@@ -1,0 +1,84 @@
+// --verify-exact=nef: each cut cell against CGAL's Nef polyhedron of (cell box ∩ solid). Slow
+// (Nef booleans on the whole solid per cell), meant for small models and tests; it shares no
+// code with either path.
+#include <cutcell/exact.hpp>
+
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
+#include <CGAL/Nef_polyhedron_3.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Side_of_triangle_mesh.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
+#include <CGAL/boost/graph/generators.h>
+
+#include <chrono>
+
+namespace cutcell::exact {
+namespace {
+using K = CGAL::Exact_predicates_exact_constructions_kernel;
+using Mesh = CGAL::Surface_mesh<K::Point_3>;
+using Nef = CGAL::Nef_polyhedron_3<K>;
+}  // namespace
+
+void verify_nef(const Grid& grid, const Body& body, const mesh::BodyCells& cells, double tolerance, VerifyReport& report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  report.method = "nef";
+  Mesh solid_mesh;
+  for (const auto& v : body.mesh.vertices) solid_mesh.add_vertex(K::Point_3(v[0], v[1], v[2]));
+  for (const auto& t : body.mesh.triangles)
+    solid_mesh.add_face(Mesh::Vertex_index(t[0]), Mesh::Vertex_index(t[1]), Mesh::Vertex_index(t[2]));
+  const Nef solid(solid_mesh);
+  const CGAL::Side_of_triangle_mesh<Mesh, K> side_of(solid_mesh);
+  for (const auto& c : cells.cells) {
+    if (!c.cut) continue;
+    const auto idx = grid.cell_index(c.cell);
+    std::array<K::FT, 3> lo, hi;
+    for (int a = 0; a < 3; ++a) lo[a] = grid.plane[a][idx[a]], hi[a] = grid.plane[a][idx[a] + 1];
+    Mesh box;
+    CGAL::make_hexahedron(K::Point_3(lo[0], lo[1], lo[2]), K::Point_3(hi[0], lo[1], lo[2]), K::Point_3(hi[0], hi[1], lo[2]),
+                          K::Point_3(lo[0], hi[1], lo[2]), K::Point_3(lo[0], hi[1], hi[2]), K::Point_3(lo[0], lo[1], hi[2]),
+                          K::Point_3(hi[0], lo[1], hi[2]), K::Point_3(hi[0], hi[1], hi[2]), box);
+    const Nef part = solid * Nef(box);
+    Mesh out;
+    CGAL::convert_nef_polyhedron_to_polygon_mesh(part, out, true);
+    double vf = 0;
+    std::array<double, 6> af{};
+    if (out.number_of_faces() > 0) {
+      vf = CGAL::to_double(CGAL::Polygon_mesh_processing::volume(out) / ((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])));
+      std::array<K::FT, 6> area;
+      for (auto f : out.faces()) {
+        // (triangulated faces) A face on the box's plane counts only where the solid goes on
+        // beyond the plane: the wall rule's "strictly inside".
+        std::vector<K::Point_3> p;
+        for (auto v : CGAL::vertices_around_face(out.halfedge(f), out)) p.push_back(out.point(v));
+        for (int a = 0; a < 3; ++a)
+          for (int side = 0; side < 2; ++side) {
+            const K::FT& plane = side ? hi[a] : lo[a];
+            if (!std::all_of(p.begin(), p.end(), [&](const K::Point_3& q) { return q[a] == plane; })) continue;
+            const int u = (a + 1) % 3, v = (a + 2) % 3;
+            K::FT twice = 0;
+            for (std::size_t k = 0; k < p.size(); ++k) twice += p[k][u] * p[(k + 1) % p.size()][v] - p[k][v] * p[(k + 1) % p.size()][u];
+            std::array<K::FT, 3> beyond{(p[0][0] + p[1][0] + p[2][0]) / 3, (p[0][1] + p[1][1] + p[2][1]) / 3,
+                                        (p[0][2] + p[1][2] + p[2][2]) / 3};
+            beyond[a] += (side ? 1 : -1) * (hi[a] - lo[a]) / 1000000;
+            if (side_of(K::Point_3(beyond[0], beyond[1], beyond[2])) == CGAL::ON_BOUNDED_SIDE) area[2 * a + side] += CGAL::abs(twice) / 2;
+          }
+      }
+      for (int d = 0; d < 6; ++d) {
+        const int a = d / 2, u = (a + 1) % 3, v = (a + 2) % 3;
+        af[d] = CGAL::to_double(area[d] / ((hi[u] - lo[u]) * (hi[v] - lo[v])));
+      }
+    }
+    ++report.cells;
+    auto check = [&](const std::string& q, double fast, double exact, double& max) {
+      const double dd = std::abs(fast - exact);
+      max = std::max(max, dd);
+      if (dd > tolerance) report.over_tolerance.push_back({c.cell, body.id, q, fast, exact});
+    };
+    check("vf", c.vf, vf, report.max_vf);
+    for (int d = 0; d < 6; ++d) check("af[" + std::to_string(d) + "]", c.af[d], af[d], report.max_af);
+  }
+  report.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace cutcell::exact
