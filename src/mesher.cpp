@@ -158,7 +158,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
     // (body, crossings) -> (cut cells: body faces and fractions)
     r.cells.push_back(clock.run("clip", [&] { return mesh::compute_body_cells(g, b, crossings, threads); }));
     auto& bc = r.cells.back();
-    for (const auto& c : bc.cells) r.flagged += c.flagged && c.cut;
+    for (const auto& c : bc.cells) r.flagged += c.flagged && c.cut, r.exact_decision_cells += c.exact_decisions && c.cut;
     // (flagged cells) -> (their exact values)
     if (settings.exact_recompute) r.recomputed += clock.run("exact", [&] { return exact::recompute_flagged(g, b, crossings, bc, threads); });
     // (cut cells as written, verification request) -> (comparison with the exact path or Nef)

@@ -31,9 +31,12 @@ struct CutCell {
   // False when the cell holds only walls (body faces lying in its own faces) or slivers of zero
   // area: then it is a plain full or empty cell (vf snapped to 1 or 0).
   bool cut = true;
-  // The fast path is not sure its round-off is harmless here: a degenerate position needed an
-  // exact predicate, or a body face is a sliver. Such cells are recomputed on the exact path.
+  // The fast path's round-off may be large relative to the volume here (the volume is a small
+  // difference of large terms: a sliver). Such cells are recomputed on the exact path.
   bool flagged = false;
+  // A degenerate position in the cell (vertex on a plane, edge on a line, ...) needed the exact
+  // stage of a predicate; the decision is exact, so the values need no recomputation.
+  bool exact_decisions = false;
 };
 
 struct BodyCells {

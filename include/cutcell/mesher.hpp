@@ -60,6 +60,7 @@ struct MeshResult {
   std::vector<StageTime> timings;
   int threads = 1;
   std::size_t flagged = 0, recomputed = 0;  // cells flagged by the fast path, recomputed exactly
+  std::size_t exact_decision_cells = 0;      // cut cells whose topology needed exact predicates
   std::optional<exact::VerifyReport> verify;
   // The mesher works in a local frame, shifted by `frame` from the input coordinates (exactly:
   // see local_frame in mesher.cpp); grid and body coordinates above are local, writers add it back.

@@ -300,7 +300,8 @@ void write_summary_json(const MeshResult& r, double total_seconds, std::ostream&
     << ", \"relative_difference\": " << full(rel) << "},\n";
   o << "  \"max_closure\": " << full(r.max_closure) << ",\n";
   o << "  \"predicates\": {\"filtered\": " << r.filtered_predicates << ", \"exact\": " << r.exact_predicates << "},\n";
-  o << "  \"exact_path\": {\"flagged_cells\": " << r.flagged << ", \"recomputed_cells\": " << r.recomputed << "},\n";
+  o << "  \"exact_path\": {\"flagged_cells\": " << r.flagged << ", \"recomputed_cells\": " << r.recomputed
+    << ", \"cells_with_exact_decisions\": " << r.exact_decision_cells << "},\n";
   if (r.verify) {
     const auto& v = *r.verify;
     o << "  \"verify\": {\"method\": \"" << v.method << "\", \"cells\": " << v.cells << ", \"max_vf_deviation\": " << full(v.max_vf)

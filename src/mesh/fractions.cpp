@@ -212,18 +212,18 @@ class CellBuilder {
     cell.cell = id;
     cell.first_face = out.faces.size();
     cell.face_count = std::uint32_t(e - b);
-    double three_v = 0;
+    double three_v = 0, magnitude = 0;  // magnitude: sum of |terms| of three_v
     Vec3 closure{0, 0, 0};
     bool cut = false;
     for (std::size_t p = b; p < e; ++p) {
       const Piece& piece = pieces_[p];
       out.faces.push_back(piece.face);
       three_v += piece.p_dot_s;
+      magnitude += std::abs(piece.p_dot_s);
       closure = closure + piece.face.vector_area;
       const double face_scale = h[0] * h[1] + h[1] * h[2] + h[2] * h[0];
       const double area = norm(piece.face.vector_area);
       if (!piece.on_face && area > 1e-13 * face_scale) cut = true;
-      if (area > 0 && area < 1e-8 * face_scale) cell.flagged = true;
     }
     for (int a = 0; a < 3; ++a) {
       const int u = next_axis(a), v = next_axis(u);
@@ -233,6 +233,7 @@ class CellBuilder {
       cell.af[2 * a] = lo / full;
       cell.af[2 * a + 1] = hi / full;
       three_v += (grid_.plane[a][idx[a] + 1] - grid_.plane[a][idx[a]]) * hi;
+      magnitude += std::abs((grid_.plane[a][idx[a] + 1] - grid_.plane[a][idx[a]]) * hi);
       closure[a] += hi - lo;
     }
     const double volume = grid_.cell_volume();
@@ -241,11 +242,13 @@ class CellBuilder {
     cell.cut = cut;
     {
       auto it = std::lower_bound(lows_.begin(), lows_.end(), id, [](const LowFaces& l, CellId x) { return l.cell < x; });
-      if (it != lows_.end() && it->cell == id && it->degenerate) cell.flagged = true;
+      cell.exact_decisions = it != lows_.end() && it->cell == id && it->degenerate;
     }
     if (!cut) cell.vf = cell.vf > 0.5 ? 1.0 : 0.0;
-    // Thin remains are differences of nearly equal terms: their relative error is large.
-    if (cut && (cell.vf < 1e-4 || cell.vf > 1 - 1e-4)) cell.flagged = true;
+    // Topology never rests on rounded points here (every decision is an exact predicate), so the
+    // only place round-off can hurt is cancellation: a thin remain computed as the difference of
+    // terms far larger than itself (a sliver plate). Those cells go to the exact path.
+    if (cut && std::abs(three_v) < 1e-4 * magnitude) cell.flagged = true;
     out.cells.push_back(cell);
   }
 

@@ -98,14 +98,29 @@ TEST(Exact, UnionCasesVerify) {
   expect_exact(verified(part, cells_grid(20000)));
 }
 
-TEST(Exact, FlaggedCellsAreRecomputed) {
-  // A sphere centred on a grid node: its equator vertices lie on planes, so cells get flagged.
+TEST(Exact, DegeneratePositionsAreDecidedExactly) {
+  // A sphere whose equator vertices lie on grid planes: the filters cannot decide, GMP does.
   MeshSettings s;
   s.grid = dx_grid(0.2, {-1.3, -1.3, -1.3}, {13, 13, 13});
   const auto r = mesh_bodies({make_body(uv_sphere({-0.1, -0.1, -0.1}, 1.0, 16, 32))}, s, silent());
+  EXPECT_GT(r.exact_decision_cells, 0u);
+  EXPECT_GT(r.exact_predicates, 0u);
+  expect_consistent(r);
+}
+
+TEST(Exact, SliverCellsAreFlaggedAndRecomputed) {
+  const auto plate = transformed(box({-0.6, -0.6, -1e-7}, {0.6, 0.6, 1e-7}), rotation({0.3, 0.2, 1}, 0.2), {1, 1, 1});
+  MeshSettings s;
+  s.grid = cells_grid(4000);
+  const auto r = mesh_bodies({make_body(plate)}, s, silent());
   EXPECT_GT(r.flagged, 0u);
   EXPECT_EQ(r.recomputed, r.flagged);
-  expect_consistent(r);
+  expect_consistent(r, 1e-12);
+  // Without the exact recomputation the volume check of this sliver is visibly worse.
+  s.exact_recompute = false;
+  const auto fast = mesh_bodies({make_body(plate)}, s, silent());
+  EXPECT_EQ(fast.recomputed, 0u);
+  EXPECT_GT(std::abs(fast.fraction_volume - fast.mesh_volume), std::abs(r.fraction_volume - r.mesh_volume));
 }
 
 }  // namespace
