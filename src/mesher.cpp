@@ -45,9 +45,9 @@ void model_bounds(const std::vector<Body>& bodies, Vec3& lo, Vec3& hi) {
 }
 
 // Non-cut cells take the state of their low corner node, which the x-line walk gives exactly.
-// Returns how many cells of the grid lie inside this body by that rule.
-std::int64_t classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r) {
-  std::int64_t inside = 0;
+// Returns the volume of the cells that lie inside this body by that rule.
+double classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r) {
+  CompensatedSum inside;
   const auto& lc = crossings.lines[0];
   for (std::int64_t k = 0; k < g.dims[2]; ++k)
     for (std::int64_t j = 0; j < g.dims[1]; ++j) {
@@ -56,27 +56,31 @@ std::int64_t classify_by_lines(const Grid& g, const mesh::Crossings& crossings, 
       const CellId row = g.cell_id(0, j, k);
       for (std::int64_t c = lc.offset[line]; c < lc.offset[line + 1]; ++c) {
         const auto& x = lc.crossings[c];
-        if (x.winding_before)
-          for (std::int64_t i = next; i <= x.interval && i < g.dims[0]; ++i) {
+        if (x.winding_before) {
+          const std::int64_t end = std::min(x.interval + 1, g.dims[0]);
+          for (std::int64_t i = next; i < end; ++i) {
             r.type[row + i] = CellType::Inner;
             r.body[row + i] = body_id;
-            ++inside;
           }
+          // The row's widths telescope: the run's length is exact from the plane table.
+          if (end > next) inside.add((g.plane[0][end] - g.plane[0][next]) * g.width(1, j) * g.width(2, k));
+        }
         next = std::max(next, x.interval + 1);
       }
     }
-  return inside;
+  return inside.value();
 }
 
-// This body's share of the sum of fractions: its line-inside cells, with its cut-cell records
-// replacing the line state of their cells.
-double body_fraction_cells(const Grid& g, const mesh::Crossings& crossings, const mesh::BodyCells& cells, std::int64_t inside) {
-  double sum = double(inside);
+// This body's share of the sum of fractions x cell volumes: its line-inside cells, with its
+// cut-cell records replacing the line state of their cells.
+double body_fraction_volume(const Grid& g, const mesh::Crossings& crossings, const mesh::BodyCells& cells, double inside) {
+  CompensatedSum sum;
+  sum.add(inside);
   for (const auto& c : cells.cells) {
     const auto idx = g.cell_index(c.cell);
-    sum += c.vf - crossings.node_state(0, g.line_id(0, idx[1], idx[2]), idx[0]);
+    sum.add((c.vf - crossings.node_state(0, g.line_id(0, idx[1], idx[2]), idx[0])) * g.cell_volume(idx));
   }
-  return sum;
+  return sum.value();
 }
 
 // A shift that moves a model far from the origin next to it without rounding a single
@@ -149,7 +153,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   r.type.assign(g.cell_count(), CellType::Outer);
   r.body.assign(g.cell_count(), 0);
   const auto before = geometry::predicate_counts();
-  double fraction_cells = 0;
+  CompensatedSum fraction_volume;
   for (const auto& b : r.bodies) {
     // (body, grid) -> (crossings on every grid line)
     const auto crossings = clock.run("sections", [&] { return mesh::compute_crossings(g, b, threads); });
@@ -173,7 +177,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
       });
     }
 
-    fraction_cells += body_fraction_cells(g, crossings, r.cells.back(), inside);
+    fraction_volume.add(body_fraction_volume(g, crossings, r.cells.back(), inside));
   }
   const auto after = geometry::predicate_counts();
   r.exact_predicates = after.exact - before.exact;
@@ -201,7 +205,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
     r.inner += t == CellType::Inner;
   }
   r.outer = g.cell_count() - r.cut - r.inner;
-  r.fraction_volume = fraction_cells * g.cell_volume();
+  r.fraction_volume = fraction_volume.value();
   return r;
 }
 

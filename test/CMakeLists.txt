@@ -31,3 +31,11 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME cli COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.py $<TARGET_FILE:cutcell> ${PROJECT_SOURCE_DIR}
          ${CMAKE_BINARY_DIR}/check-images)
 set_tests_properties(cli PROPERTIES LABELS cli TIMEOUT 600)
+
+# The reference-volume suite over reference_models/ (label `reference`).
+add_executable(reference_tests reference/reference_test.cpp)
+target_include_directories(reference_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(reference_tests PRIVATE cutcell_lib GTest::gtest_main)
+target_compile_definitions(reference_tests PRIVATE CUTCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                   CUTCELL_CGAL_DATA="${CGAL_DATA_DIR}/data/meshes")
+gtest_discover_tests(reference_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS reference)

@@ -21,6 +21,9 @@ struct Grid {
     return {id % dims[0], (id / dims[0]) % dims[1], id / (dims[0] * dims[1])};
   }
   double cell_volume() const { return spacing[0] * spacing[1] * spacing[2]; }
+  // The cell's own size from the plane table (equal to spacing unless planes were rounded).
+  double width(int a, std::int64_t i) const { return plane[a][i + 1] - plane[a][i]; }
+  double cell_volume(const std::array<std::int64_t, 3>& idx) const { return width(0, idx[0]) * width(1, idx[1]) * width(2, idx[2]); }
   // Largest i with plane[a][i] <= x (the perturbation puts a point on a plane on its + side);
   // -1 below the grid, dims[a] at or above its last plane.
   std::int64_t cell_of(int a, double x) const;

@@ -28,4 +28,19 @@ inline Vec3 cross(const Vec3& p, const Vec3& q) {
 }
 inline double norm(const Vec3& p) { return std::sqrt(dot(p, p)); }
 
+// Neumaier's compensated sum: adding millions of cell volumes naively loses more digits than
+// the fractions carry, which would hide them in the volume check.
+class CompensatedSum {
+ public:
+  void add(double x) {
+    const double t = sum_ + x;
+    comp_ += std::abs(sum_) >= std::abs(x) ? (sum_ - t) + x : (x - t) + sum_;
+    sum_ = t;
+  }
+  double value() const { return sum_ + comp_; }
+
+ private:
+  double sum_ = 0, comp_ = 0;
+};
+
 }  // namespace cutcell

@@ -45,7 +45,7 @@ void verify_nef(const Grid& grid, const Body& body, const mesh::BodyCells& cells
     std::array<double, 6> af{};
     if (out.number_of_faces() > 0) {
       vf = CGAL::to_double(CGAL::Polygon_mesh_processing::volume(out) / ((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])));
-      std::array<K::FT, 6> area;
+      std::array<K::FT, 6> area{0, 0, 0, 0, 0, 0};
       for (auto f : out.faces()) {
         // (triangulated faces) A face on the box's plane counts only where the solid goes on
         // beyond the plane: the wall rule's "strictly inside".

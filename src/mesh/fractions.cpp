@@ -236,7 +236,7 @@ class CellBuilder {
       magnitude += std::abs((grid_.plane[a][idx[a] + 1] - grid_.plane[a][idx[a]]) * hi);
       closure[a] += hi - lo;
     }
-    const double volume = grid_.cell_volume();
+    const double volume = grid_.cell_volume(idx);
     cell.vf = three_v / 3 / volume;
     cell.closure = norm(closure) / std::cbrt(volume * volume);
     cell.cut = cut;
@@ -248,7 +248,7 @@ class CellBuilder {
     // Topology never rests on rounded points here (every decision is an exact predicate), so the
     // only place round-off can hurt is cancellation: a thin remain computed as the difference of
     // terms far larger than itself (a sliver plate). Those cells go to the exact path.
-    if (cut && std::abs(three_v) < 1e-4 * magnitude) cell.flagged = true;
+    if (cut && std::abs(three_v) < 1e-3 * magnitude) cell.flagged = true;
     out.cells.push_back(cell);
   }
 

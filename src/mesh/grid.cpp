@@ -30,6 +30,18 @@ double spacing_for_cell_count(const Vec3& size, std::int64_t target) {
   return std::abs(padded_cells(size, lo) - double(target)) < std::abs(padded_cells(size, hi) - double(target)) ? lo : hi;
 }
 
+// A spacing with 20 significant bits and an origin on multiples of its last bit make every
+// plane o + i*h exact, so all cells of a --cells grid have exactly the same size.
+double dyadic_spacing(double h) {
+  const double unit = std::exp2(std::floor(std::log2(h)) - 19);
+  return std::round(h / unit) * unit;
+}
+
+double snap_to_spacing(double x, double h) {
+  const double unit = std::exp2(std::floor(std::log2(h)) - 19);
+  return std::round(x / unit) * unit;
+}
+
 std::string describe(const Vec3& v) {
   std::ostringstream s;
   s.precision(10);
@@ -64,7 +76,7 @@ Grid make_grid(const GridRequest& req, const Vec3& lo, const Vec3& hi) {
   double h = 0;
   if (req.cells) {
     if (*req.cells < 27) fail(ErrorKind::Usage, "--cells must be at least 27 (3 x 3 x 3 with padding), got " + std::to_string(*req.cells));
-    h = spacing_for_cell_count(size, *req.cells);
+    h = dyadic_spacing(spacing_for_cell_count(size, *req.cells));
   } else {
     h = *req.dx;
     if (!(h > 0) || !std::isfinite(h)) fail(ErrorKind::Usage, "--dx must be a positive number");
@@ -81,7 +93,7 @@ Grid make_grid(const GridRequest& req, const Vec3& lo, const Vec3& hi) {
     } else {
       dims[a] = padded_count(size[a], h);
     }
-    origin[a] = req.origin ? (*req.origin)[a] : 0.5 * (lo[a] + hi[a]) - 0.5 * double(dims[a]) * h;
+    origin[a] = req.origin ? (*req.origin)[a] : snap_to_spacing(0.5 * (lo[a] + hi[a]) - 0.5 * double(dims[a]) * h, h);
   }
   // Cell ids are packed with a triangle index into 64 bits in the scan conversion: 2^31 cells.
   if (double(dims[0]) * double(dims[1]) * double(dims[2]) >= 2147483648.0)
@@ -92,7 +104,7 @@ Grid make_grid(const GridRequest& req, const Vec3& lo, const Vec3& hi) {
     for (int a = 0; a < 3; ++a)
       while (!(g.plane[a][1] <= lo[a] && hi[a] < g.plane[a][dims[a] - 1])) {
         ++dims[a];
-        origin[a] = 0.5 * (lo[a] + hi[a]) - 0.5 * double(dims[a]) * h;
+        origin[a] = snap_to_spacing(0.5 * (lo[a] + hi[a]) - 0.5 * double(dims[a]) * h, h);
         g = grid_from(origin, {h, h, h}, dims);
       }
   for (int a = 0; a < 3; ++a)

@@ -57,6 +57,7 @@ bool interval_on_line(const Poly& p, const Plane& plane, const Vec3& dir, double
     const Vec3& b = p[(k + 1) % p.size()];
     const double da = plane.at(a), db = plane.at(b);
     if (da == 0) lo = std::min(lo, dot(dir, a)), hi = std::max(hi, dot(dir, a));
+    if (db == 0) lo = std::min(lo, dot(dir, b)), hi = std::max(hi, dot(dir, b));
     if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
       const double t = dot(dir, a + (da / (da - db)) * (b - a));
       lo = std::min(lo, t), hi = std::max(hi, t);
@@ -68,20 +69,22 @@ bool interval_on_line(const Poly& p, const Plane& plane, const Vec3& dir, double
 // Möller's interval test for two convex polygons: each crosses the other's plane and the two
 // crossing segments overlap on the planes' common line.
 bool polygons_intersect(const Poly& a, const Plane& pa, const Poly& b, const Plane& pb) {
+  // Touching counts: a free surface lying exactly in the plane where a body face ends (a cell
+  // face) must still be clipped by it.
   auto straddles = [](const Poly& p, const Plane& pl) {
-    bool neg = false, pos = false;
+    bool neg = false, pos = false, zero = false;
     for (const auto& q : p) {
       const double d = pl.at(q);
-      neg |= d < 0, pos |= d > 0;
+      neg |= d < 0, pos |= d > 0, zero |= d == 0;
     }
-    return neg && pos;
+    return (neg && pos) || (zero && (neg || pos));
   };
   if (!straddles(a, pb) || !straddles(b, pa)) return false;
   const Vec3 dir = cross(pa.n, pb.n);
   if (dot(dir, dir) == 0) return false;
   double alo, ahi, blo, bhi;
   if (!interval_on_line(a, pb, dir, alo, ahi) || !interval_on_line(b, pa, dir, blo, bhi)) return false;
-  return alo < bhi && blo < ahi;
+  return alo <= bhi && blo <= ahi;
 }
 
 double distance_to_polygon(const Vec3& p, const Poly& poly, const Plane& plane) {
@@ -201,7 +204,9 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
         for (int k = 0; k < nout; ++k) gas_c = gas_c + node_pos(outv[k]);
         const Vec3 toward_gas = (1.0 / nout) * gas_c - (1.0 / nin) * fluid_c;
         auto add = [&](Vec3 a, Vec3 b, Vec3 d) {
-          if (dot(cross(b - a, d - a), toward_gas) < 0) std::swap(b, d);
+          const double orient = dot(cross(b - a, d - a), toward_gas);
+          if (orient == 0) return;  // zero area (iso value exactly at nodes): nothing to draw
+          if (orient < 0) std::swap(b, d);
           cs.free.push_back({a, b, d});
         };
         if (nin == 1) add(edge(in[0], outv[0]), edge(in[0], outv[1]), edge(in[0], outv[2]));
@@ -227,14 +232,25 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
                          mesh_.points.begin() + std::ptrdiff_t(face.first_point + face.point_count));
       face_planes.push_back({face.vector_area, dot(face.vector_area, faces.back()[0])});
     }
-    auto inside_solid = [&](const Vec3& p) {
+    // Inside test by the nearest body face; where the nearest point is an edge shared by faces
+    // (near-ties), the face the point is farthest from in plane distance decides, as a
+    // pseudo-normal would.
+    auto nearest = [&](const Vec3& p, double& dist) {
+      std::vector<double> d(faces.size());
+      dist = INFINITY;
+      for (std::size_t f = 0; f < faces.size(); ++f) dist = std::min(dist, d[f] = distance_to_polygon(p, faces[f], face_planes[f]));
       std::size_t best = 0;
-      double best_d = INFINITY;
-      for (std::size_t f = 0; f < faces.size(); ++f) {
-        const double d = distance_to_polygon(p, faces[f], face_planes[f]);
-        if (d < best_d) best_d = d, best = f;
-      }
-      return face_planes[best].at(p) <= 0;
+      double best_plane = -1;
+      for (std::size_t f = 0; f < faces.size(); ++f)
+        if (d[f] <= dist * (1 + 1e-9) + 1e-300) {
+          const double pd = std::abs(face_planes[f].at(p)) / norm(face_planes[f].n);
+          if (pd > best_plane) best_plane = pd, best = f;
+        }
+      return best;
+    };
+    auto inside_solid = [&](const Vec3& p) {
+      double dist;
+      return face_planes[nearest(p, dist)].at(p) <= 0;
     };
     // (free surface, body faces) -> free surface on the solid side (paper fig. 9)
     std::vector<Plane> free_planes;
@@ -249,14 +265,9 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
         }
       if (tmp.empty() || !inside_solid(centroid(tmp))) continue;
       for (const auto& q : tmp) {
-        // How far outside the part this point is: signed distance to the nearest body face.
-        std::size_t best = 0;
-        double best_d = INFINITY;
-        for (std::size_t f = 0; f < faces.size(); ++f) {
-          const double d = distance_to_polygon(q, faces[f], face_planes[f]);
-          if (d < best_d) best_d = d, best = f;
-        }
-        out.max_outside = std::max(out.max_outside, face_planes[best].at(q) / norm(face_planes[best].n) / h_min);
+        // How far outside the part this point is: its distance to the surface when outside.
+        double dist;
+        if (face_planes[nearest(q, dist)].at(q) > 0) out.max_outside = std::max(out.max_outside, dist / h_min);
       }
       emit(tmp, SurfacePart::FreeSurface);
     }

@@ -43,7 +43,7 @@ OracleCell ExactOracle::cell(const Grid& g, CellId id) const {
   if (clipped.number_of_faces() == 0) return out;
   out.vf = CGAL::to_double(PMP::volume(clipped) / ((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])));
   // Cap faces lie exactly in the box's planes; their projected areas are the face fractions.
-  std::array<K::FT, 6> area;
+  std::array<K::FT, 6> area{0, 0, 0, 0, 0, 0};
   for (auto f : clipped.faces()) {
     std::vector<K::Point_3> p;
     for (auto v : CGAL::vertices_around_face(clipped.halfedge(f), clipped)) p.push_back(clipped.point(v));
