@@ -4,6 +4,7 @@
 #include <cutcell/error.hpp>
 
 #include <map>
+#include <cstring>
 #include <random>
 
 namespace cutcell::test {
@@ -216,6 +217,31 @@ TEST(Validation, SelfIntersectionIsAnError) {
 TEST(Validation, NestedShellsWithSameOrientationAreAnError) {
   auto m = merged(box({0, 0, 0}, {1, 1, 1}), box({0.3, 0.3, 0.3}, {0.6, 0.6, 0.6}));  // cavity not inverted
   EXPECT_THROW(mesh_one(make_body(m), cells_grid(2000)), Error);
+}
+
+}  // namespace
+}  // namespace cutcell::test
+
+namespace cutcell::test {
+namespace {
+
+TEST(Threads, ResultsAreBitIdenticalForAnyThreadCount) {
+  const auto m = transformed(torus({0, 0, 0}, 1.0, 0.35, 24, 48), rotation({1, 2, 0}, 0.4), {0.01, 0.02, 0.03});
+  std::vector<std::vector<io::CellFractions>> runs;
+  std::vector<std::vector<Vec3>> points;
+  for (int threads : {1, 2, 3, 7}) {
+    MeshSettings s;
+    s.grid = cells_grid(60000);
+    s.threads = threads;
+    const auto r = mesh_bodies({make_body(m)}, s, silent());
+    runs.push_back(io::merged_fractions(r));
+    points.push_back(r.cells[0].points);
+  }
+  for (std::size_t k = 1; k < runs.size(); ++k) {
+    ASSERT_EQ(runs[k].size(), runs[0].size());
+    EXPECT_EQ(0, std::memcmp(runs[k].data(), runs[0].data(), runs[0].size() * sizeof(io::CellFractions)));
+    EXPECT_EQ(points[k], points[0]);
+  }
 }
 
 }  // namespace
