@@ -81,3 +81,11 @@ if(CUTCELL_TESTS)
   enable_testing()
   add_subdirectory(test)
 endif()
+
+# Benchmarks of the hot kernels (Google Benchmark); scripts/bench runs them.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(cutcell_bench test/bench/kernels.cpp)
+  target_link_libraries(cutcell_bench PRIVATE cutcell_lib benchmark::benchmark)
+  target_compile_definitions(cutcell_bench PRIVATE CUTCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

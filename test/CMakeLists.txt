@@ -39,3 +39,5 @@ target_link_libraries(reference_tests PRIVATE cutcell_lib GTest::gtest_main)
 target_compile_definitions(reference_tests PRIVATE CUTCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                    CUTCELL_CGAL_DATA="${CGAL_DATA_DIR}/data/meshes")
 gtest_discover_tests(reference_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS reference)
+add_test(NAME bad_inputs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs_test.py $<TARGET_FILE:cutcell> ${PROJECT_SOURCE_DIR})
+set_tests_properties(bad_inputs PROPERTIES LABELS cli TIMEOUT 600)

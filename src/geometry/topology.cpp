@@ -68,7 +68,9 @@ double surface_area(const TriangleMesh& m) {
 BodyCheck check_topology(Body& body, const WarningSink& warn) {
   TriangleMesh& m = body.mesh;
   const std::string where = body.source;
-  if (m.triangles.empty()) fail(ErrorKind::BadInput, where + ": no usable facets");
+  if (m.triangles.empty())
+    fail(ErrorKind::BadInput, where + ": no usable facets: every facet has coincident corners (in a binary STL, float32 rounding "
+                                      "merges the corners of features that are small for their distance from the origin)");
   auto facet = [&](std::uint32_t t) { return "facet " + std::to_string(m.facet[t]); };
   auto edges = sorted_edges(m);
   std::vector<std::uint32_t> parent(m.triangles.size());

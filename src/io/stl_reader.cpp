@@ -96,7 +96,8 @@ class AsciiCursor {
     return v + 0.0;
   }
   [[noreturn]] void error(const std::string& what) const {
-    fail(ErrorKind::BadInput, source_ + ":" + std::to_string(line_) + ": " + what);
+    const bool at_end = pos_ >= s_.size();
+    fail(ErrorKind::BadInput, source_ + ":" + std::to_string(line_) + ": " + what + (at_end ? " at the end of the file (truncated?)" : ""));
   }
   static bool iequals(std::string_view a, std::string_view b) {
     return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
@@ -133,6 +134,7 @@ std::vector<TriangleSoup> parse_ascii(const std::string& text, const std::string
     TriangleSoup soup;
     soup.source = source;
     soup.name = cur.rest_of_line();
+    while (!soup.name.empty() && std::isspace(static_cast<unsigned char>(soup.name.back()))) soup.name.pop_back();
     bool closed = false;
     while (!cur.at_end()) {
       auto t = cur.token();

@@ -10,6 +10,8 @@
 #include <functional>
 #include <memory>
 
+#include <sys/resource.h>
+
 namespace cutcell::io {
 namespace fs = std::filesystem;
 namespace {
@@ -273,6 +275,21 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
     for (const auto& p : bc.points) put(o, p + r.frame);
 }
 
+// File and solid names come from the user's files: quotes, backslashes, tabs and other control
+// characters must not break the JSON.
+std::string json_escape(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') out += '\\', out += char(c);
+    else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else out += char(c);
+  }
+  return out;
+}
+
 void write_summary_json(const MeshResult& r, double total_seconds, std::ostream& o) {
   const Grid& g = r.grid;
   auto vec = [](const auto& v) { return "[" + full(double(v[0])) + ", " + full(double(v[1])) + ", " + full(double(v[2])) + "]"; };
@@ -280,8 +297,7 @@ void write_summary_json(const MeshResult& r, double total_seconds, std::ostream&
     << g.dims[0] << ", " << g.dims[1] << ", " << g.dims[2] << "], \"cells\": " << g.cell_count() << "},\n";
   o << "  \"bodies\": [";
   for (std::size_t b = 0; b < r.bodies.size(); ++b) {
-    std::string src;
-    for (char c : r.bodies[b].source) src += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+    const std::string src = json_escape(r.bodies[b].source);
     o << (b ? ", " : "") << "{\"id\": " << r.bodies[b].id << ", \"source\": \"" << src << "\", \"triangles\": "
       << r.bodies[b].mesh.triangles.size() << ", \"volume\": " << full(r.checks[b].volume) << ", \"area\": " << full(r.checks[b].area)
       << ", \"shells\": " << r.checks[b].shells << ", \"flipped\": " << (r.checks[b].flipped ? "true" : "false") << "}";
@@ -310,7 +326,10 @@ void write_summary_json(const MeshResult& r, double total_seconds, std::ostream&
   }
   o << "  \"timings\": {";
   for (std::size_t i = 0; i < r.timings.size(); ++i) o << (i ? ", " : "") << "\"" << r.timings[i].stage << "\": " << full(r.timings[i].seconds);
-  o << ", \"total\": " << full(total_seconds) << "}\n}\n";
+  o << ", \"total\": " << full(total_seconds) << "},\n";
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  o << "  \"threads\": " << r.threads << ",\n  \"peak_memory_mib\": " << full(double(usage.ru_maxrss) / 1024.0) << "\n}\n";
 }
 
 }  // namespace

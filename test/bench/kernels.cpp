@@ -1,0 +1,86 @@
+// Google Benchmark for the hot kernels: clipping one triangle by one cell, the scan conversion of
+// one body, the line walk, and actual shape mapping of one step. Figures are for comparison
+// between runs on the same machine (scripts/bench prints ratios, not absolute claims).
+#include <cutcell/asm.hpp>
+#include <cutcell/candidates.hpp>
+#include <cutcell/clip.hpp>
+#include <cutcell/fill.hpp>
+#include <cutcell/mesher.hpp>
+#include <cutcell/writers.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+namespace {
+using namespace cutcell;
+
+const Body& pulley() {
+  static const Body body = [] {
+    Reporter quiet{[](const std::string&) {}, nullptr};
+    auto bodies = read_bodies({std::string(CUTCELL_SOURCE_DIR) + "/reference_models/casting_pulley.stl"}, quiet);
+    mesh::prepare_normal_signs(bodies[0].mesh, 1);
+    return bodies[0];
+  }();
+  return body;
+}
+
+Grid grid_for(const Body& b, std::int64_t cells) {
+  Vec3 lo = b.mesh.vertices[0], hi = lo;
+  for (const auto& v : b.mesh.vertices)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  GridRequest r;
+  r.cells = cells;
+  return make_grid(r, lo, hi);
+}
+
+void BM_ClipTriangleByCell(benchmark::State& state) {
+  const Body& b = pulley();
+  const Grid g = grid_for(b, 3496500);
+  const auto cand = mesh::find_candidates(g, b.mesh, 1);
+  mesh::ClippedPolygon poly, scratch;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& c = cand[k++ % cand.size()];
+    benchmark::DoNotOptimize(mesh::clip_triangle_to_cell(g, mesh::TriangleView::of(b.mesh, c.triangle), g.cell_index(c.cell), poly, scratch));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ClipTriangleByCell);
+
+void BM_ScanConversion(benchmark::State& state) {
+  const Body& b = pulley();
+  const Grid g = grid_for(b, state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(mesh::find_candidates(g, b.mesh, 1).size());
+  state.SetItemsProcessed(state.iterations() * b.mesh.triangles.size());
+}
+BENCHMARK(BM_ScanConversion)->Arg(129500)->Arg(3496500)->Unit(benchmark::kMillisecond);
+
+void BM_LineCrossings(benchmark::State& state) {
+  const Body& b = pulley();
+  const Grid g = grid_for(b, state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(mesh::compute_crossings(g, b, 1).lines[0].crossings.size());
+}
+BENCHMARK(BM_LineCrossings)->Arg(129500)->Arg(3496500)->Unit(benchmark::kMillisecond);
+
+void BM_ShapeMappingStep(benchmark::State& state) {
+  static std::map<std::int64_t, io::CcmMesh> meshes;
+  auto& m = meshes[state.range(0)];
+  if (m.records.empty()) {
+    Reporter quiet{[](const std::string&) {}, nullptr};
+    MeshSettings s;
+    s.grid.cells = state.range(0);
+    const auto r = mesh_bodies({pulley()}, s, quiet);
+    const auto dir = std::filesystem::temp_directory_path() / ("cutcell-bench-" + std::to_string(state.range(0)));
+    io::write_outputs(r, {dir.string(), 6, 0});
+    m = io::read_ccm((dir / "mesh.ccm").string());
+  }
+  const auto fill = post::LevelFiller(m, 2).at_level(0.0).fill;
+  const post::ShapeMapper mapper(m, {});
+  for (auto _ : state) benchmark::DoNotOptimize(mapper.map(fill).polygons.size());
+}
+BENCHMARK(BM_ShapeMappingStep)->Arg(129500)->Arg(3496500)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

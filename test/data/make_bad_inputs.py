@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Writes the bad-input catalogue of test/data/ (committed with its output): malformed and
+degenerate STL files, each with the exit code and message `cutcell mesh` must give
+(bad/expected.txt: file|exit code|text the one-line error must contain), plus files that look
+odd but are valid (good/)."""
+import os
+import struct
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BOX = [((0, 0, 0), (0, 1, 0), (1, 1, 0)), ((0, 0, 0), (1, 1, 0), (1, 0, 0)), ((0, 0, 1), (1, 0, 1), (1, 1, 1)),
+       ((0, 0, 1), (1, 1, 1), (0, 1, 1)), ((0, 0, 0), (1, 0, 0), (1, 0, 1)), ((0, 0, 0), (1, 0, 1), (0, 0, 1)),
+       ((0, 1, 0), (0, 1, 1), (1, 1, 1)), ((0, 1, 0), (1, 1, 1), (1, 1, 0)), ((0, 0, 0), (0, 0, 1), (0, 1, 1)),
+       ((0, 0, 0), (0, 1, 1), (0, 1, 0)), ((1, 0, 0), (1, 1, 0), (1, 1, 1)), ((1, 0, 0), (1, 1, 1), (1, 0, 1))]
+
+
+def binary(tris, header=b"binary", count=None, attr=b"\0\0"):
+    out = header.ljust(80, b" ")[:80] + struct.pack("<I", len(tris) if count is None else count)
+    for t in tris:
+        out += struct.pack("<3f", 0, 0, 0) + b"".join(struct.pack("<3f", *v) for v in t) + attr
+    return out
+
+
+def ascii(tris, name="part", fmt="%r"):
+    s = f"solid {name}\n"
+    for t in tris:
+        s += "facet normal 0 0 0\n outer loop\n" + "".join("  vertex " + " ".join(fmt % c for c in v) + "\n" for v in t)
+        s += " endloop\nendfacet\n"
+    return s + f"endsolid {name}\n"
+
+
+def shifted(tris, d):
+    return [tuple(tuple(c + d[i] for i, c in enumerate(v)) for v in t) for t in tris]
+
+
+BAD = {
+    "empty.stl": (b"", 2, "empty"),
+    "tiny.stl": (b"\x01\x02garbage", 2, "not an STL"),
+    "truncated_binary.stl": (binary(BOX)[:-20], 2, "does not match"),
+    "count_too_big.stl": (binary(BOX, count=13), 2, "does not match"),
+    "count_too_small.stl": (binary(BOX, count=11), 2, "does not match"),
+    "count_ffffffff.stl": (binary(BOX, count=0xFFFFFFFF), 2, "does not match"),
+    "count_wraps_32bit.stl": (binary(BOX, count=(2**32 - 84) // 50 + 1)[:84] + binary(BOX)[84:], 2, "does not match"),
+    "zero_facets.stl": (binary([]), 2, "zero facets"),
+    "header_only_solid.stl": (b"solid x" + b" " * 77, 2, "solid 'x' has no facets"),
+    "nan_binary.stl": (binary(BOX[:3] + [((float("nan"), 0, 0), (1, 0, 0), (0, 1, 0))] + BOX[4:]), 2, "facet 4 has a non-finite"),
+    "inf_binary.stl": (binary(BOX[:6] + [((float("inf"), 0, 0), (1, 0, 0), (0, 1, 0))] + BOX[7:]), 2, "facet 7 has a non-finite"),
+    "nan_ascii.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex nan 1 0", 1).encode(), 2, "not finite"),
+    "overflow_ascii.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1e999 1 0", 1).encode(), 2, "out of range"),
+    "comma_decimal.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1,5 1 0", 1).encode(), 2, "expected a number"),
+    "missing_coordinate.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1 1", 1).encode(), 2, "expected a number"),
+    "four_vertices.stl": (ascii(BOX).replace(" endloop", "  vertex 2 2 2\n endloop", 1).encode(), 2, "more than three vertices"),
+    "truncated_ascii.stl": (ascii(BOX)[:300].encode(), 2, "truncated"),
+    "garbage_token.stl": (ascii(BOX).replace("outer loop", "outer lop", 1).encode(), 2, "expected 'loop'"),
+    "open_box.stl": (binary(BOX[:-1]), 2, "not closed"),
+    "non_manifold.stl": (binary(BOX + shifted(BOX, (1, 0, 0))[8:10]), 2, "non-manifold"),
+    "flipped_facet.stl": (binary(BOX[:5] + [(BOX[5][0], BOX[5][2], BOX[5][1])] + BOX[6:]), 2, "inconsistent orientation"),
+    "self_intersecting.stl": (ascii(BOX + shifted(BOX, (0.5, 0.5, 0.5)), "two").encode(), 3, "intersects itself"),
+    "nested_same_orientation.stl": (ascii(BOX + [tuple(tuple(0.25 + 0.5 * c for c in v) for v in t) for t in BOX]).encode(), 3,
+                                    "nested with the same orientation"),
+    "degenerate_only.stl": (binary([((0, 0, 0), (0, 0, 0), (1, 1, 1))] * 3), 2, "no usable facets"),
+    "float_collapse.stl": (binary([tuple(tuple(1e9 + c * 1e-3 for c in v) for v in t) for t in BOX]), 2, "float32 rounding"),
+}
+
+GOOD = {
+    "binary_header_says_solid.stl": binary(BOX, header=b"solid but actually binary"),
+    "binary_all_bytes_below_128.stl": binary([tuple(tuple(c * 2.0 + 0.25 for c in v) for v in t) for t in BOX], header=b"x" * 80),
+    "ascii_bom_crlf_tabs.stl": b"\xef\xbb\xbf" + ascii(BOX, "My Part v2 (final)").replace("\n", "\r\n").replace(" ", "\t", 3).encode(),
+    "ascii_upper_case.stl": ascii(BOX).upper().replace("NAN", "nan").encode(),
+    "ascii_two_solids.stl": (ascii(BOX, "a") + ascii(shifted(BOX, (3, 0, 0)), "b")).encode(),
+    "ascii_no_endsolid.stl": ascii(BOX).rsplit("endsolid", 1)[0].encode(),
+    "minus_zero.stl": ascii(BOX).replace("vertex 0 0 0", "vertex -0.0 0 -0", 1).encode(),
+    "inward_box.stl": binary([(t[0], t[2], t[1]) for t in BOX]),
+    "far_from_origin.stl": ascii(shifted(BOX, (1e9, 1e9, 1e9)), fmt="%.17g").encode(),
+}
+
+
+def main():
+    bad = os.path.join(HERE, "bad")
+    good = os.path.join(HERE, "good")
+    os.makedirs(bad, exist_ok=True)
+    os.makedirs(good, exist_ok=True)
+    lines = []
+    for name, (content, code, text) in BAD.items():
+        with open(os.path.join(bad, name), "wb") as f:
+            f.write(content)
+        lines.append(f"{name}|{code}|{text}")
+    with open(os.path.join(bad, "expected.txt"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    for name, content in GOOD.items():
+        with open(os.path.join(good, name), "wb") as f:
+            f.write(content)
+
+
+if __name__ == "__main__":
+    main()
