@@ -50,6 +50,7 @@ target_link_libraries(cutcell_exact PRIVATE CGAL::CGAL PkgConfig::GMP)
 # --- the library: every stage, no CGAL headers outside the files above -----------------------------
 add_library(cutcell_lib STATIC
   src/io/stl_reader.cpp
+  src/io/read_model.cpp
   src/io/weld.cpp
   src/io/atomic_file.cpp
   src/io/writers.cpp

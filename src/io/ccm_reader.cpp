@@ -65,7 +65,12 @@ CcmMesh read_ccm(const std::string& path) {
   for (double& v : spacing) v = in.get<double>();
   for (auto& v : dims) v = in.get<std::int64_t>();
   for (int a = 0; a < 3; ++a)
-    if (dims[a] < 1 || dims[a] > (1 << 24) || !(spacing[a] > 0)) fail(ErrorKind::BadInput, path + ": corrupt grid header");
+    if (dims[a] < 1 || dims[a] > (1 << 24) || !(spacing[a] > 0) || !std::isfinite(spacing[a]) || !std::isfinite(origin[a]))
+      fail(ErrorKind::BadInput, path + ": corrupt grid header");
+  // The cell arrays alone need 3 bytes a cell: a count the file cannot hold is corrupt (and is
+  // checked before anything is allocated or multiplied in 64 bits).
+  if (double(dims[0]) * double(dims[1]) * double(dims[2]) * 3 > double(in.remaining()))
+    fail(ErrorKind::BadInput, path + ": truncated mesh.ccm (the grid's cell arrays do not fit in the file)");
   m.grid = grid_from(origin, spacing, dims);
   const auto nrec = in.get<std::uint64_t>(), nfaces = in.get<std::uint64_t>(), npoints = in.get<std::uint64_t>();
   const std::uint64_t n = std::uint64_t(m.grid.cell_count());

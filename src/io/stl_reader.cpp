@@ -204,13 +204,4 @@ std::vector<TriangleSoup> read_stl(const std::string& path, const WarningSink& w
   return parse_stl(slurp(path), path, warn);
 }
 
-std::vector<TriangleSoup> read_model(const std::string& path, const WarningSink& warn) {
-  auto dot = path.find_last_of('.');
-  std::string ext = dot == std::string::npos ? "" : path.substr(dot + 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == "stl") return read_stl(path, warn);
-  if (ext == "off" || ext == "obj" || ext == "ply") return {read_polygon_file(path)};
-  fail(ErrorKind::BadInput, path + ": unknown model format '." + ext + "' (use .stl, .off, .obj or .ply)");
-}
-
 }  // namespace cutcell::io

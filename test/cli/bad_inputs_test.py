@@ -35,6 +35,16 @@ class BadInputs(unittest.TestCase):
                 self.assertIn(text, errors[0])
                 self.assertEqual(os.listdir(out), [], "nothing may be written on error")
 
+    def test_regressions_of_other_readers(self):
+        """Inputs the fuzzers found (test/data/bad_ccm): clear errors, no crash."""
+        for name in sorted(os.listdir(os.path.join(DATA, "bad_ccm"))):
+            with self.subTest(name), tempfile.TemporaryDirectory() as out:
+                path = os.path.join(DATA, "bad_ccm", name)
+                p = subprocess.run([BIN, "fill", path, "--level", "0", "-o", out], capture_output=True, text=True, timeout=30)
+                self.assertEqual(p.returncode, 2, p.stderr)
+                self.assertIn(name, p.stderr)
+                self.assertEqual(os.listdir(out), [])
+
     def test_odd_but_valid_files(self):
         volumes = {"ascii_two_solids.stl": 2.0}
         for name in sorted(os.listdir(os.path.join(DATA, "good"))):
