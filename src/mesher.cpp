@@ -7,6 +7,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+
+#include <unistd.h>
 #include <cmath>
 #include <limits>
 
@@ -83,6 +86,23 @@ double body_fraction_volume(const Grid& g, const mesh::Crossings& crossings, con
   return sum.value();
 }
 
+// Refuses a grid whose dense arrays would not fit in this machine's memory, before allocating:
+// per cell 1 byte type + 2 bytes body + 4 bytes of the writers' record index, plus the line
+// tables (3 offsets arrays of 8 bytes per line).
+void check_memory(const Grid& g) {
+  const double cells = double(g.cell_count());
+  double lines = 0;
+  for (int d = 0; d < 3; ++d) lines += double(g.line_count(d));
+  const double need = 7 * cells + 8 * lines;
+  const double have = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
+  if (have > 0 && need > 0.8 * have) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg, "a grid of %.0f cells needs about %.1f GiB for its cell arrays alone; this machine has %.1f GiB: use fewer cells",
+                  cells, need / 1073741824.0, have / 1073741824.0);
+    fail(ErrorKind::Usage, msg);
+  }
+}
+
 // A shift that moves a model far from the origin next to it without rounding a single
 // coordinate: per axis a multiple of 2^k (2^k >= the model's extent), so that v - shift is exact
 // for every vertex (Sterbenz). Models near the origin are not shifted.
@@ -149,6 +169,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   GridRequest local = request;
   if (local.origin) *local.origin = *local.origin - r.frame;
   r.grid = make_grid(local, lo, hi);
+  check_memory(r.grid);
   const Grid& g = r.grid;
   r.type.assign(g.cell_count(), CellType::Outer);
   r.body.assign(g.cell_count(), 0);

@@ -12,7 +12,7 @@ add_executable(unit_tests
 target_include_directories(unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(unit_tests PRIVATE cutcell_lib GTest::gtest_main)
 target_compile_definitions(unit_tests PRIVATE CUTCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST)
+gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit)
 
 # Real meshes from Debian's libcgal-demo (installed by scripts/setup), unpacked at configure time.
 set(CGAL_DATA_ARCHIVE /usr/share/doc/libcgal-dev/data.tar.gz)
@@ -40,4 +40,4 @@ target_compile_definitions(reference_tests PRIVATE CUTCELL_SOURCE_DIR="${PROJECT
                                                    CUTCELL_CGAL_DATA="${CGAL_DATA_DIR}/data/meshes")
 gtest_discover_tests(reference_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS reference)
 add_test(NAME bad_inputs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs_test.py $<TARGET_FILE:cutcell> ${PROJECT_SOURCE_DIR})
-set_tests_properties(bad_inputs PROPERTIES LABELS cli TIMEOUT 600)
+set_tests_properties(bad_inputs PROPERTIES LABELS "cli;badinput" TIMEOUT 600)

@@ -45,6 +45,9 @@ TriangleSoup read_polygon_file(const std::string& path);
 // Any supported format, by extension (.stl, .off, .obj, .ply; case-insensitive).
 std::vector<TriangleSoup> read_model(const std::string& path, const WarningSink& warn);
 
+// The whole file as bytes; Error(BadInput) naming the file if it cannot be read.
+std::string read_file(const std::string& path);
+
 // Welds corners by exact equality; facets that collapse (two equal corners) are dropped with a warning.
 TriangleMesh weld(const TriangleSoup& soup, const WarningSink& warn);
 

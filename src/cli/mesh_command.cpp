@@ -3,6 +3,7 @@
 #include <cutcell/writers.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/parse.hpp"
 
 #include <boost/program_options.hpp>
 
@@ -38,26 +39,6 @@ po::options_description mesh_options() {
       ("no-exact-recompute", "keep the fast path's values in the cells it flags instead of recomputing them exactly")
       ("quiet,q", "no progress messages (warnings and errors are still printed)");
   return o;
-}
-
-std::vector<double> parse_numbers(const std::string& option, const std::string& text, std::size_t count) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(v))
-      fail(ErrorKind::Usage, "--" + option + ": '" + item + "' is not a number");
-    out.push_back(v);
-  }
-  if (out.size() != count) fail(ErrorKind::Usage, "--" + option + " takes " + std::to_string(count) + " comma-separated numbers, got '" + text + "'");
-  return out;
 }
 
 std::int64_t parse_integer(const std::string& option, const std::string& text, std::int64_t min) {

@@ -4,6 +4,7 @@
 #include <cutcell/fill.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/parse.hpp"
 
 #include <boost/program_options.hpp>
 
@@ -21,18 +22,6 @@ int parse_axis(const std::string& s) {
   if (s == "y") return 1;
   if (s == "z") return 2;
   fail(ErrorKind::Usage, "--axis must be x, y or z, got '" + s + "'");
-}
-
-double parse_double(const std::string& option, const std::string& s) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != s.size() || !std::isfinite(v)) fail(ErrorKind::Usage, "--" + option + ": '" + s + "' is not a number");
-  return v;
 }
 
 po::variables_map parse(const std::vector<std::string>& args, const po::options_description& visible, const char* positional) {
@@ -68,9 +57,9 @@ int fill_command(const std::vector<std::string>& args) {
   const int axis = parse_axis(vm["axis"].as<std::string>());
   std::vector<post::FillStep> steps;
   if (vm.count("level")) {
-    steps.push_back(post::LevelFiller(mesh, axis).at_level(parse_double("level", vm["level"].as<std::string>())));
+    steps.push_back(post::LevelFiller(mesh, axis).at_level(parse_number("level", vm["level"].as<std::string>())));
   } else {
-    const double n = parse_double("sequence", vm["sequence"].as<std::string>());
+    const double n = parse_number("sequence", vm["sequence"].as<std::string>());
     if (n < 1 || n != std::floor(n) || n > 100000) fail(ErrorKind::Usage, "--sequence must be an integer from 1 to 100000");
     steps = post::sequence_fill(mesh, axis, int(n));
   }
@@ -102,7 +91,7 @@ int asm_command(const std::vector<std::string>& args) {
   const auto files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>{};
   if (files.size() < 2) fail(ErrorKind::Usage, "give MESH.ccm and at least one fill field (try `cutcell asm --help`)");
   post::AsmOptions options;
-  options.iso = parse_double("iso", vm["iso"].as<std::string>());
+  options.iso = parse_number("iso", vm["iso"].as<std::string>());
   if (!(options.iso > 0 && options.iso < 1)) fail(ErrorKind::Usage, "--iso must be between 0 and 1");
   const std::string avg = vm["node-average"].as<std::string>();
   if (avg == "volume") options.average = post::NodeAverage::Volume;

@@ -12,15 +12,6 @@
 namespace cutcell::io {
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(ErrorKind::BadInput, path + ": cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) fail(ErrorKind::BadInput, path + ": read error");
-  return std::move(ss).str();
-}
-
 std::uint32_t read_u32_le(const char* p) {
   const auto* b = reinterpret_cast<const unsigned char*>(p);
   return std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 |
@@ -201,7 +192,16 @@ std::vector<TriangleSoup> parse_stl(const std::string& bytes, const std::string&
 }
 
 std::vector<TriangleSoup> read_stl(const std::string& path, const WarningSink& warn) {
-  return parse_stl(slurp(path), path, warn);
+  return parse_stl(read_file(path), path, warn);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(ErrorKind::BadInput, path + ": cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) fail(ErrorKind::BadInput, path + ": read error");
+  return std::move(ss).str();
 }
 
 }  // namespace cutcell::io

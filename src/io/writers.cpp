@@ -21,7 +21,10 @@ class Sink {
  public:
   explicit Sink(std::ostream& o) : o_(o) { buf_.reserve(kSize); }
   Sink(const Sink&) = delete;
-  ~Sink() { flush(); }
+  // Flushing may throw (disk full): done explicitly by the writers, never while unwinding.
+  ~Sink() {
+    if (std::uncaught_exceptions() == 0) flush();
+  }
   void bytes(const void* p, std::size_t n) {
     if (buf_.size() + n > kSize) flush();
     if (n >= kSize) {
@@ -344,6 +347,16 @@ std::vector<CellFractions> merged_fractions(const MeshResult& r) {
   return merged;
 }
 
+// Stream failures (disk full, quota) become one clear error naming the file.
+template <class F>
+void guarded(const std::filesystem::path& file, F&& f) {
+  try {
+    f();
+  } catch (const std::ios_base::failure&) {
+    fail(ErrorKind::BadInput, file.string() + ": write failed (disk full?); earlier outputs are left as they were");
+  }
+}
+
 void write_outputs(const MeshResult& r, const OutputOptions& options) {
   const fs::path dir(options.dir);
   std::error_code ec;
@@ -354,8 +367,10 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   std::vector<std::unique_ptr<AtomicFile>> files;
   auto make = [&](const char* name, auto&& writer) {
     files.push_back(std::make_unique<AtomicFile>(dir / name));
-    writer(files.back()->stream());
-    files.back()->finish();
+    guarded(dir / name, [&] {
+      writer(files.back()->stream());
+      files.back()->finish();
+    });
   };
   make("cells.txt", [&](std::ostream& o) { write_cells_txt(r, refs, options.precision, o); });
   make("grid.vti", [&](std::ostream& o) { write_grid_vti(r, merged, o); });

@@ -1,6 +1,7 @@
 // Fill fields from a solver: raw arrays, our own .vti cell arrays, or text rows.
 #include <cutcell/error.hpp>
 #include <cutcell/fill.hpp>
+#include <cutcell/io.hpp>
 
 #include <charconv>
 #include <cstring>
@@ -9,14 +10,6 @@
 
 namespace cutcell::post {
 namespace {
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(ErrorKind::BadInput, path + ": cannot open fill file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return std::move(ss).str();
-}
 
 void check_values(const std::vector<float>& f, const std::string& path) {
   for (std::size_t c = 0; c < f.size(); ++c)
@@ -99,7 +92,7 @@ std::vector<float> read_rows(const std::string& path, const std::string& text, c
 }  // namespace
 
 std::vector<float> read_fill(const std::string& path, const Grid& grid, const std::string& vti_array) {
-  const std::string bytes = slurp(path);
+  const std::string bytes = io::read_file(path);
   const std::uint64_t n = grid.cell_count();
   std::vector<float> out;
   const std::string ext = path.size() > 4 ? path.substr(path.size() - 4) : "";
