@@ -15,6 +15,7 @@ enum class NodeAverage { Cells, Volume };  // plain mean of the part cells aroun
 struct AsmOptions {
   double iso = 0.5;
   NodeAverage average = NodeAverage::Cells;
+  bool check_containment = true;  // measure max_outside (costs a nearest-face search per point)
 };
 
 enum class SurfacePart : std::uint8_t { FreeSurface = 0, WettedWall = 1 };
@@ -36,7 +37,8 @@ struct AsmSurface {
 class ShapeMapper {
  public:
   ShapeMapper(const io::CcmMesh& mesh, AsmOptions options);
-  // One time step: `fill` holds nx*ny*nz fractions of each cell's open volume (0..1).
+  // One time step: `fill` holds nx*ny*nz fractions of each cell's open volume (0..1). Fills in
+  // the geometry, max_outside (if asked) and seconds.
   AsmSurface map(const std::vector<float>& fill) const;
 
  private:
@@ -50,7 +52,11 @@ class ShapeMapper {
   std::vector<std::int32_t> faces_of_;   // per cell: index into cell_faces_, or -1
   std::vector<CellFaces> cell_faces_;
   std::vector<std::uint32_t> faces_;     // body face ids, grouped by cell
+  std::vector<Vec3> face_centroid_;      // per entry of faces_
 };
+
+// The enclosed volume and the open edges of a mapped surface (not part of the timed mapping).
+void measure_quality(AsmSurface& s, const Vec3& origin);
 
 void write_asm_vtp(const std::string& path, const AsmSurface& s);
 void write_asm_ply(const std::string& path, const AsmSurface& s);

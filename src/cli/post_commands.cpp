@@ -115,7 +115,8 @@ int asm_command(const std::vector<std::string>& args) {
   std::vector<std::string> names;
   double total = 0;
   for (std::size_t k = 0; k < fills.size(); ++k) {
-    const auto surface = mapper.map(fills[k]);
+    auto surface = mapper.map(fills[k]);
+    post::measure_quality(surface, mesh.grid.origin);
     total += surface.seconds;
     char name[64];
     std::snprintf(name, sizeof name, "asm_%04zu", k + 1);

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
-#include <map>
 
 namespace cutcell::post {
 namespace {
@@ -126,8 +125,15 @@ ShapeMapper::ShapeMapper(const io::CcmMesh& mesh, AsmOptions options) : mesh_(me
       cell_faces_.push_back({std::uint32_t(faces_.size()), 0});
     }
     auto& cf = cell_faces_[faces_of_[r.cell]];
-    for (std::uint32_t f = 0; f < r.face_count; ++f)
-      if (norm(mesh.faces[r.first_face + f].vector_area) > 0) faces_.push_back(std::uint32_t(r.first_face + f)), ++cf.count;
+    for (std::uint32_t f = 0; f < r.face_count; ++f) {
+      const auto& face = mesh.faces[r.first_face + f];
+      if (norm(face.vector_area) == 0) continue;
+      faces_.push_back(std::uint32_t(r.first_face + f));
+      ++cf.count;
+      Vec3 c{0, 0, 0};
+      for (std::uint32_t k = 0; k < face.point_count; ++k) c = c + mesh.points[face.first_point + k];
+      face_centroid_.push_back((1.0 / face.point_count) * c);
+    }
   }
 }
 
@@ -224,6 +230,29 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       continue;
     }
     const auto& cf = cell_faces_[fi];
+    auto fluid_at = [&](const Vec3& p) {
+      double v = 0;
+      for (int corner = 0; corner < 8; ++corner) {
+        double w = 1;
+        for (int a = 0; a < 3; ++a) {
+          const double t = (p[a] - g.plane[a][idx[a]]) / g.spacing[a];
+          w *= (corner >> a & 1) ? t : 1 - t;
+        }
+        v += w * val[corner];
+      }
+      return v >= iso;
+    };
+    if (cs.free.empty()) {
+      // No free surface in the cell: its body faces are wet or dry whole.
+      for (std::uint32_t f = 0; f < cf.count; ++f) {
+        if (!fluid_at(face_centroid_[cf.first + f])) continue;
+        const auto& face = mesh_.faces[faces_[cf.first + f]];
+        out.polygons.push_back({SurfacePart::WettedWall, std::uint32_t(out.points.size()), face.point_count});
+        out.points.insert(out.points.end(), mesh_.points.begin() + std::ptrdiff_t(face.first_point),
+                          mesh_.points.begin() + std::ptrdiff_t(face.first_point + face.point_count));
+      }
+      continue;
+    }
     faces.clear();
     face_planes.clear();
     for (std::uint32_t f = 0; f < cf.count; ++f) {
@@ -265,6 +294,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
         }
       if (tmp.empty() || !inside_solid(centroid(tmp))) continue;
       for (const auto& q : tmp) {
+        if (!options_.check_containment) break;
         // How far outside the part this point is: its distance to the surface when outside.
         double dist;
         if (face_planes[nearest(q, dist)].at(q) > 0) out.max_outside = std::max(out.max_outside, dist / h_min);
@@ -272,18 +302,6 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       emit(tmp, SurfacePart::FreeSurface);
     }
     // (body faces, free surface) -> wetted wall on the fluid side
-    auto fluid_at = [&](const Vec3& p) {
-      double v = 0;
-      for (int corner = 0; corner < 8; ++corner) {
-        double w = 1;
-        for (int a = 0; a < 3; ++a) {
-          const double t = (p[a] - g.plane[a][idx[a]]) / g.spacing[a];
-          w *= (corner >> a & 1) ? t : 1 - t;
-        }
-        v += w * val[corner];
-      }
-      return v >= iso;
-    };
     for (std::size_t f = 0; f < faces.size(); ++f) {
       tmp = faces[f];
       for (std::size_t m = 0; m < cs.free.size() && !tmp.empty(); ++m)
@@ -295,25 +313,31 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
     }
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  // Quality figures: enclosed volume, open edges, containment of the free surface.
-  const Vec3 o = g.origin;
+  return out;
+}
+
+void measure_quality(AsmSurface& out, const Vec3& o) {
+  // Points are welded by exact coordinates (sort, not a tree: this runs once per step).
+  std::vector<std::uint32_t> order(out.points.size());
+  for (std::uint32_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return out.points[a] < out.points[b]; });
+  std::vector<std::uint32_t> id(out.points.size());
+  for (std::size_t k = 0, next = 0; k < order.size(); ++k) {
+    if (k > 0 && out.points[order[k]] != out.points[order[k - 1]]) ++next;
+    id[order[k]] = std::uint32_t(next);
+  }
   std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
-  std::map<Vec3, std::uint32_t> weld;
   double six_v = 0;
   for (const auto& poly : out.polygons) {
-    std::vector<std::uint32_t> ids;
-    for (std::uint32_t k = 0; k < poly.count; ++k) {
-      const Vec3& p = out.points[poly.first + k];
-      ids.push_back(weld.try_emplace(p, std::uint32_t(weld.size())).first->second);
-    }
     for (std::uint32_t k = 1; k + 1 < poly.count; ++k)
       six_v += dot(out.points[poly.first] - o, cross(out.points[poly.first + k] - o, out.points[poly.first + k + 1] - o));
-    for (std::size_t k = 0; k < ids.size(); ++k) {
-      auto a = ids[k], b = ids[(k + 1) % ids.size()];
+    for (std::uint32_t k = 0; k < poly.count; ++k) {
+      const auto a = id[poly.first + k], b = id[poly.first + (k + 1) % poly.count];
       if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
     }
   }
   out.enclosed_volume = six_v / 6;
+  out.open_edges = 0;
   std::sort(edges.begin(), edges.end());
   for (std::size_t k = 0; k < edges.size();) {
     std::size_t e = k;
@@ -321,7 +345,6 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
     out.open_edges += (e - k) % 2;
     k = e;
   }
-  return out;
 }
 
 namespace {

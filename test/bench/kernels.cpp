@@ -76,7 +76,9 @@ void BM_ShapeMappingStep(benchmark::State& state) {
     m = io::read_ccm((dir / "mesh.ccm").string());
   }
   const auto fill = post::LevelFiller(m, 2).at_level(0.0).fill;
-  const post::ShapeMapper mapper(m, {});
+  post::AsmOptions options;
+  options.check_containment = false;
+  const post::ShapeMapper mapper(m, options);
   for (auto _ : state) benchmark::DoNotOptimize(mapper.map(fill).polygons.size());
 }
 BENCHMARK(BM_ShapeMappingStep)->Arg(129500)->Arg(3496500)->Unit(benchmark::kMillisecond);

@@ -77,7 +77,8 @@ TEST_P(Post, ShapeMappingBoundsTheFluidWithinOnePercent) {
   const post::LevelFiller filler(m.ccm, 2);
   const auto step = filler.at_level(c.level);
   const post::ShapeMapper mapper(m.ccm, {});
-  const auto s = mapper.map(step.fill);
+  auto s = mapper.map(step.fill);
+  post::measure_quality(s, m.ccm.grid.origin);
   const double want = volume_below(m.surface, c.level);
   EXPECT_NEAR(s.enclosed_volume, want, 0.01 * want) << "enclosed volume of the free surface and wetted wall";
   EXPECT_LT(s.max_outside, 1e-9) << "free surface outside the part";
@@ -97,7 +98,8 @@ TEST(Post, ShapeMappingConvergesWithRefinement) {
   std::vector<double> err;
   for (std::int64_t cells : {8000, 64000, 512000}) {
     const auto m = mesh_to_ccm(sphere, cells, "converge");
-    const auto s = post::ShapeMapper(m.ccm, {}).map(post::LevelFiller(m.ccm, 2).at_level(level).fill);
+    auto s = post::ShapeMapper(m.ccm, {}).map(post::LevelFiller(m.ccm, 2).at_level(level).fill);
+    post::measure_quality(s, m.ccm.grid.origin);
     err.push_back(std::abs(s.enclosed_volume - want) / want);
   }
   // Refining eightfold twice: the error falls (it levels off near 2e-4 here; see the issue note).
