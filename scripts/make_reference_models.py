@@ -176,6 +176,38 @@ def write_ascii(path, m, name):
         f.write(f"endsolid {name}\n")
 
 
+def extrusion(poly, z0, z1):
+    """A prism over a simple polygon (counter-clockwise), triangulated by ear clipping."""
+    m = Mesh()
+    n = len(poly)
+    bot = [m.add((x, y, z0)) for x, y in poly]
+    top = [m.add((x, y, z1)) for x, y in poly]
+    idx = list(range(n))
+    tris = []
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    while len(idx) > 3:
+        for k in range(len(idx)):
+            a, b, c = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
+            if cross(poly[a], poly[b], poly[c]) <= 0:
+                continue
+            if any(cross(poly[a], poly[b], poly[p]) >= 0 and cross(poly[b], poly[c], poly[p]) >= 0 and cross(poly[c], poly[a], poly[p]) >= 0
+                   for p in idx if p not in (a, b, c)):
+                continue
+            tris.append((a, b, c))
+            idx.pop(k)
+            break
+    tris.append(tuple(idx))
+    for a, b, c in tris:
+        m.tri(top[a], top[b], top[c])
+        m.tri(bot[a], bot[c], bot[b])
+    for k in range(n):
+        j = (k + 1) % n
+        m.tri(bot[k], bot[j], top[j])
+        m.tri(bot[k], top[j], top[k])
+    return m
+
+
 def models():
     rot = rotation((1, 2, 3), 0.7)
     yield "cube", box((0, 0, 0), (1, 1, 1)), None, "ascii"
@@ -193,11 +225,17 @@ def models():
         o.tri(*tri)
     yield "octahedron", o, None, "ascii"
     yield "hollow_box", box((0, 0, 0), (1, 1, 1)).merge(box((0.3, 0.25, 0.35), (0.7, 0.8, 0.6)), flip=True), None, "binary"
+    yield "prism", extrusion([(0, 0), (1.3, 0.1), (0.4, 1.1)], -0.2, 0.9), None, "ascii"
+    yield "l_bracket", extrusion([(0, 0), (2, 0), (2, 0.4), (0.4, 0.4), (0.4, 1.5), (0, 1.5)], 0, 0.8), None, "ascii"
+    for segs in (16, 64):
+        yield f"cylinder_{segs}", cylinder(0.5, 0, 1.5, segs, (0, 0, 0), steps=2), math.pi * 0.25 * 1.5, "binary"
     for rings in (8, 32):
         yield f"sphere_{rings}", sphere(1.0, rings, 2 * rings), 4 / 3 * math.pi, "binary"
-    yield "torus_24", revolve([(1 + 0.35 * math.cos(2 * math.pi * i / 24), 0.35 * math.sin(2 * math.pi * i / 24))
-                               for i in range(24)], 48, True), 2 * math.pi ** 2 * 1 * 0.35 ** 2, "binary"
-    yield "cone_32", revolve([(0, 0), (1, 0), (0, 1.5)], 32, False), math.pi * 1.5 / 3, "binary"
+    for rings in (12, 24, 48):
+        yield f"torus_{rings}", revolve([(1 + 0.35 * math.cos(2 * math.pi * i / rings), 0.35 * math.sin(2 * math.pi * i / rings))
+                                         for i in range(rings)], 2 * rings, True), 2 * math.pi ** 2 * 1 * 0.35 ** 2, "binary"
+    for segs in (16, 32, 128):
+        yield f"cone_{segs}", revolve([(0, 0), (1, 0), (0, 1.5)], segs, False), math.pi * 1.5 / 3, "binary"
     yield "casting_pulley", pulley(), None, "binary"
 
 
@@ -217,6 +255,20 @@ def main():
             entry["analytic_volume"] = analytic
         manifest.append(entry)
         print(f"{name}: {len(m.t)} triangles, volume {float(vol):.12g}", file=sys.stderr)
+    for name, bodies in (("two_cubes", [box((0, 0, 0), (1, 1, 1)), box((1.5, 0.2, 0.1), (2.2, 0.9, 0.8))]),
+                         ("cube_stack", [box((0, 0, 0), (1, 1, 1)), box((0, 0, 1), (1, 1, 2)), box((0.25, 0.25, 2), (0.75, 0.75, 2.5))])):
+        path = os.path.join(out, name + ".stl")
+        with open(path, "w") as f:
+            pass
+        for k, m in enumerate(bodies):
+            write_ascii(path + ".part", m, f"{name}_{k + 1}")
+            with open(path, "a") as f, open(path + ".part") as p:
+                f.write(p.read())
+            os.remove(path + ".part")
+        vol = sum((volume(m) for m in bodies), Fraction(0))
+        manifest.append({"name": name, "file": name + ".stl", "format": "ascii", "triangles": sum(len(m.t) for m in bodies),
+                         "volume": float(vol), "volume_exact": f"{vol.numerator}/{vol.denominator}", "area": sum(area(m) for m in bodies),
+                         "how": "one solid block per body; the union of touching bodies has the sum of their volumes"})
     cdir = os.path.join(out, "casting")
     os.makedirs(cdir, exist_ok=True)
     bodies, total = [], 0

@@ -31,6 +31,7 @@ struct UnionReport {
     std::string bodies;  // ids joined by '+'
     std::string method;  // corefinement or nef
     std::size_t triangles;
+    double exact_volume;  // of the exact (unrounded) union, rounded once
   };
   std::vector<Group> groups;  // one per set of bodies that were unioned
 };

@@ -10,6 +10,7 @@
 #include <CGAL/Nef_polyhedron_3.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/intersection.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
@@ -122,7 +123,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     for (const Body* b : group) u.source += " " + b->source, ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
     u.mesh = to_rounded(exact);
     if (u.mesh.triangles.empty()) fail(ErrorKind::Geometry, u.source + ": the union is empty");
-    report.groups.push_back({ids, method, u.mesh.triangles.size()});
+    report.groups.push_back({ids, method, u.mesh.triangles.size(), CGAL::to_double(PMP::volume(exact))});
     if (warn) warn("bodies " + ids + " intersect: meshed as their union (" + method + "), body id " + std::to_string(u.id));
     out.push_back(std::move(u));
   }

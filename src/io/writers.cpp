@@ -309,7 +309,8 @@ void write_summary_json(const MeshResult& r, double total_seconds, std::ostream&
   o << "  \"union\": [";
   for (std::size_t i = 0; i < r.unions.groups.size(); ++i) {
     const auto& g = r.unions.groups[i];
-    o << (i ? ", " : "") << "{\"bodies\": \"" << g.bodies << "\", \"method\": \"" << g.method << "\", \"triangles\": " << g.triangles << "}";
+    o << (i ? ", " : "") << "{\"bodies\": \"" << g.bodies << "\", \"method\": \"" << g.method << "\", \"triangles\": " << g.triangles
+      << ", \"exact_volume\": " << full(g.exact_volume) << "}";
   }
   o << "],\n";
   o << "  \"counts\": {\"cut\": " << r.cut << ", \"inner\": " << r.inner << ", \"outer\": " << r.outer

@@ -60,17 +60,24 @@ TEST_P(Reference, VolumeClosureAndSharedFaces) {
   const auto& c = GetParam();
   const auto entry = manifest()[c.model];
   auto bodies = read_bodies({std::string(CUTCELL_SOURCE_DIR) + "/reference_models/" + entry.file}, silent());
-  ASSERT_EQ(bodies.size(), 1u);
-  // The file holds exactly the manifest's polyhedron.
-  EXPECT_EQ(geometry::enclosed_volume(bodies[0].mesh), entry.volume.get_d());
+  ASSERT_GE(bodies.size(), 1u);
+  // The file holds exactly the manifest's polyhedra (several solid blocks: several bodies).
+  double file_volume = 0;
+  for (const auto& b : bodies) file_volume += geometry::enclosed_volume(b.mesh);
+  EXPECT_NEAR(file_volume, entry.volume.get_d(), 1e-15 * file_volume);
   std::mt19937_64 rng(std::hash<std::string>{}(c.name));
   std::uniform_real_distribution<double> u(-1, 1);
-  if (c.rotate) bodies[0].mesh = transformed(bodies[0].mesh, rotation({u(rng), u(rng), u(rng) + 2}, 3 * u(rng)), {u(rng), u(rng), u(rng)});
-  const double exact = geometry::enclosed_volume(bodies[0].mesh);  // exact for the rotated copy too
-  // A grid at a random offset: --dx from the cell count, origin shifted by a random fraction.
+  const auto rot = rotation({u(rng), u(rng), u(rng) + 2}, 3 * u(rng));
+  const Vec3 shift{u(rng), u(rng), u(rng)};
+  double exact = 0;
   Vec3 lo = bodies[0].mesh.vertices[0], hi = lo;
-  for (const auto& v : bodies[0].mesh.vertices)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  for (auto& b : bodies) {
+    if (c.rotate) b.mesh = transformed(b.mesh, rot, shift);
+    exact += geometry::enclosed_volume(b.mesh);  // exact for the rotated copy too
+    for (const auto& v : b.mesh.vertices)
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  }
+  // A grid at a random offset: --dx from the cell count, origin shifted by a random fraction.
   const double h = std::cbrt((hi[0] - lo[0] + 0.1) * (hi[1] - lo[1] + 0.1) * (hi[2] - lo[2] + 0.1) / double(c.cells));
   GridRequest req;
   req.dx = h;

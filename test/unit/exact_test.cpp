@@ -91,7 +91,11 @@ TEST(Exact, LoopInsideAFaceGivesTheLoopArea) {
 
 TEST(Exact, UnionCasesVerify) {
   std::vector<Body> spheres{make_body(uv_sphere({0, 0, 0}, 1.0, 16, 32), 1), make_body(uv_sphere({0.9, 0.3, 0.2}, 0.8, 16, 32), 2)};
-  expect_exact(verified(spheres, cells_grid(20000)));
+  const auto r = verified(spheres, cells_grid(20000));
+  expect_exact(r);
+  // The sum over cells is the exact volume of the union (before its rounding to doubles) to 1e-12.
+  ASSERT_EQ(r.unions.groups.size(), 1u);
+  EXPECT_NEAR(r.fraction_volume, r.unions.groups[0].exact_volume, 1e-12 * r.unions.groups[0].exact_volume);
   // A part with an overlapping sprue and gate.
   std::vector<Body> part{make_body(box({0, 0, 0}, {2, 1, 0.3}), 1), make_body(cone({1.7, 0.5, 0.1}, 0.2, 1.5, 24), 2),
                          make_body(box({1.55, 0.4, 0.05}, {2.2, 0.6, 0.2}), 3)};
