@@ -16,6 +16,7 @@ struct AsmOptions {
   double iso = 0.5;
   NodeAverage average = NodeAverage::Cells;
   bool check_containment = true;  // measure max_outside (costs a nearest-face search per point)
+  int threads = 0;                // 0: all cores; the surface is the same for any count
 };
 
 enum class SurfacePart : std::uint8_t { FreeSurface = 0, WettedWall = 1 };

@@ -82,6 +82,7 @@ int asm_command(const std::vector<std::string>& args) {
       "node-average", po::value<std::string>()->default_value("cells"),
       "node values: 'cells' (mean of the part cells around a node, as the paper) or 'volume' (weighted by open volume)")(
       "format", po::value<std::string>()->default_value("vtp"), "comma-separated: vtp, ply, stl")(
+      "threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores; the output is the same for any count")(
       "quiet,q", "no per-step lines");
   auto vm = parse(args, o, "files");
   if (vm.count("help")) {
@@ -93,6 +94,9 @@ int asm_command(const std::vector<std::string>& args) {
   post::AsmOptions options;
   options.iso = parse_number("iso", vm["iso"].as<std::string>());
   if (!(options.iso > 0 && options.iso < 1)) fail(ErrorKind::Usage, "--iso must be between 0 and 1");
+  const double threads = parse_number("threads", vm["threads"].as<std::string>());
+  if (threads < 0 || threads != std::floor(threads) || threads > 1024) fail(ErrorKind::Usage, "--threads must be an integer from 0 to 1024");
+  options.threads = int(threads);
   const std::string avg = vm["node-average"].as<std::string>();
   if (avg == "volume") options.average = post::NodeAverage::Volume;
   else if (avg != "cells") fail(ErrorKind::Usage, "--node-average must be 'cells' or 'volume'");

@@ -1,5 +1,6 @@
 #include <cutcell/asm.hpp>
 #include <cutcell/error.hpp>
+#include <cutcell/parallel.hpp>
 
 #include "io/atomic_file.hpp"
 
@@ -141,20 +142,25 @@ void ShapeMapper::node_field(const std::vector<float>& fill, std::vector<float>&
   const Grid& g = mesh_.grid;
   const std::int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
   nodes.assign((nx + 1) * (ny + 1) * (nz + 1), 0.0f);
-  std::vector<float> weight(nodes.size(), 0.0f);
-  for (std::int64_t k = 0; k < nz; ++k)
-    for (std::int64_t j = 0; j < ny; ++j)
-      for (std::int64_t i = 0; i < nx; ++i) {
-        const CellId c = g.cell_id(i, j, k);
-        if (open_[c] <= 0) continue;  // only cells of the part speak for a node
-        const float w = options_.average == NodeAverage::Volume ? float(open_[c]) : 1.0f;
-        for (int corner = 0; corner < 8; ++corner) {
-          const std::int64_t n = (i + (corner & 1)) + (nx + 1) * ((j + (corner >> 1 & 1)) + (ny + 1) * (k + (corner >> 2 & 1)));
-          nodes[n] += w * fill[c];
-          weight[n] += w;
-        }
+  const bool by_volume = options_.average == NodeAverage::Volume;
+  // Each node gathers from its up to eight cells in a fixed order (parallel over node layers).
+  parallel_for(std::size_t(nz + 1), resolve_threads(options_.threads), [&](std::size_t layer) {
+    const std::int64_t k = std::int64_t(layer);
+    for (std::int64_t j = 0; j <= ny; ++j)
+      for (std::int64_t i = 0; i <= nx; ++i) {
+        float sum = 0, weight = 0;
+        for (std::int64_t c2 = std::max<std::int64_t>(k - 1, 0); c2 <= std::min(k, nz - 1); ++c2)
+          for (std::int64_t c1 = std::max<std::int64_t>(j - 1, 0); c1 <= std::min(j, ny - 1); ++c1)
+            for (std::int64_t c0 = std::max<std::int64_t>(i - 1, 0); c0 <= std::min(i, nx - 1); ++c0) {
+              const CellId c = g.cell_id(c0, c1, c2);
+              if (open_[c] <= 0) continue;  // only cells of the part speak for a node
+              const float w = by_volume ? float(open_[c]) : 1.0f;
+              sum += w * fill[c];
+              weight += w;
+            }
+        nodes[i + (nx + 1) * (j + (ny + 1) * k)] = weight > 0 ? sum / weight : 0.0f;
       }
-  for (std::size_t n = 0; n < nodes.size(); ++n) nodes[n] = weight[n] > 0 ? nodes[n] / weight[n] : 0.0f;
+  });
 }
 
 AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
@@ -166,16 +172,23 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   const std::int64_t nx = g.dims[0], ny = g.dims[1];
   const float iso = float(options_.iso);
   const double h_min = std::min({g.spacing[0], g.spacing[1], g.spacing[2]});
-  AsmSurface out;
+  auto node_id = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return i + (nx + 1) * (j + (ny + 1) * k); };
+  // Cells in chunks, each chunk with its own output, merged in chunk order: the surface is the
+  // same for any number of threads.
+  // Small chunks: the free surface lives in a few layers of cells, so big chunks would leave
+  // one thread with all the work.
+  const auto bounds = chunk_bounds(std::size_t(g.cell_count()), 1 << 10);
+  std::vector<AsmSurface> parts(bounds.size() - 1);
+  parallel_for(parts.size(), resolve_threads(options_.threads), [&](std::size_t chunk) {
+  AsmSurface& out = parts[chunk];
   auto emit = [&](const Poly& p, SurfacePart part) {
     out.polygons.push_back({part, std::uint32_t(out.points.size()), std::uint32_t(p.size())});
     out.points.insert(out.points.end(), p.begin(), p.end());
   };
-  auto node_id = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return i + (nx + 1) * (j + (ny + 1) * k); };
   Poly tmp, tmp2;
   std::vector<Poly> faces;
   std::vector<Plane> face_planes;
-  for (CellId c = 0; c < g.cell_count(); ++c) {
+  for (CellId c = CellId(bounds[chunk]); c < CellId(bounds[chunk + 1]); ++c) {
     if (open_[c] <= 0) continue;
     const auto idx = g.cell_index(c);
     std::int64_t nid[8];
@@ -312,6 +325,24 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       if (!tmp.empty() && fluid_at(centroid(tmp))) emit(tmp, SurfacePart::WettedWall);
     }
   }
+  });
+  AsmSurface out;
+  std::vector<std::size_t> point_at(parts.size() + 1, 0), poly_at(parts.size() + 1, 0);
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    point_at[k + 1] = point_at[k] + parts[k].points.size();
+    poly_at[k + 1] = poly_at[k] + parts[k].polygons.size();
+    out.max_outside = std::max(out.max_outside, parts[k].max_outside);
+  }
+  out.points.resize(point_at.back());
+  out.polygons.resize(poly_at.back());
+  parallel_for(parts.size(), resolve_threads(options_.threads), [&](std::size_t k) {
+    std::copy(parts[k].points.begin(), parts[k].points.end(), out.points.begin() + std::ptrdiff_t(point_at[k]));
+    for (std::size_t p = 0; p < parts[k].polygons.size(); ++p) {
+      auto poly = parts[k].polygons[p];
+      poly.first += std::uint32_t(point_at[k]);
+      out.polygons[poly_at[k] + p] = poly;
+    }
+  });
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
