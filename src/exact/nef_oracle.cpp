@@ -12,6 +12,7 @@
 #include <CGAL/boost/graph/generators.h>
 
 #include <chrono>
+#include <set>
 
 namespace cutcell::exact {
 namespace {
@@ -29,6 +30,12 @@ void verify_nef(const Grid& grid, const Body& body, const mesh::BodyCells& cells
     solid_mesh.add_face(Mesh::Vertex_index(t[0]), Mesh::Vertex_index(t[1]), Mesh::Vertex_index(t[2]));
   const Nef solid(solid_mesh);
   const CGAL::Side_of_triangle_mesh<Mesh, K> side_of(solid_mesh);
+  // Planes that hold an input triangle: only there can a box face be a wall.
+  std::array<std::set<double>, 3> wall_planes;
+  for (const auto& t : body.mesh.triangles)
+    for (int a = 0; a < 3; ++a)
+      if (body.mesh.vertices[t[0]][a] == body.mesh.vertices[t[1]][a] && body.mesh.vertices[t[0]][a] == body.mesh.vertices[t[2]][a])
+        wall_planes[a].insert(body.mesh.vertices[t[0]][a]);
   for (const auto& c : cells.cells) {
     if (!c.cut) continue;
     const auto idx = grid.cell_index(c.cell);
@@ -61,7 +68,9 @@ void verify_nef(const Grid& grid, const Body& body, const mesh::BodyCells& cells
             std::array<K::FT, 3> beyond{(p[0][0] + p[1][0] + p[2][0]) / 3, (p[0][1] + p[1][1] + p[2][1]) / 3,
                                         (p[0][2] + p[1][2] + p[2][2]) / 3};
             beyond[a] += (side ? 1 : -1) * (hi[a] - lo[a]) / 1000000;
-            if (side_of(K::Point_3(beyond[0], beyond[1], beyond[2])) == CGAL::ON_BOUNDED_SIDE) area[2 * a + side] += CGAL::abs(twice) / 2;
+            const bool may_be_wall = wall_planes[a].count(grid.plane[a][idx[a] + side]) > 0;
+            if (!may_be_wall || side_of(K::Point_3(beyond[0], beyond[1], beyond[2])) == CGAL::ON_BOUNDED_SIDE)
+              area[2 * a + side] += CGAL::abs(twice) / 2;
           }
       }
       for (int d = 0; d < 6; ++d) {
