@@ -181,5 +181,24 @@ TEST(Reference, RealMeshesAgreeWithTheExactPath) {
   }
 }
 
+// A real mesh whose vertices and faces lie exactly on grid planes: the plain voxel mesh comes out,
+// and a grid through its vertices but not its faces still verifies exactly.
+TEST(Reference, LatticeMeshOnGridPlanes) {
+  const std::string path = std::string(CUTCELL_CGAL_DATA) + "/cube-meshed.off";
+  MeshSettings s;
+  s.grid = dx_grid(0.25, {-1.5, -1.5, -1.5}, {12, 12, 12});
+  s.verify = Verify::Exact;
+  const auto aligned = mesh_bodies(read_bodies({path}, silent()), s, silent());
+  EXPECT_EQ(aligned.cut, 0);
+  EXPECT_EQ(aligned.inner, 512);
+  s.grid = dx_grid(0.125, {-1.3125, -1.25, -1.375}, {22, 22, 22});
+  const auto shifted = mesh_bodies(read_bodies({path}, silent()), s, silent());
+  ASSERT_TRUE(shifted.verify);
+  EXPECT_GT(shifted.exact_decision_cells, 0u) << "vertices on planes";
+  EXPECT_LE(shifted.verify->max_vf, 1e-12);
+  EXPECT_LE(shifted.verify->max_af, 1e-12);
+  expect_consistent(shifted, 1e-12);
+}
+
 }  // namespace
 }  // namespace cutcell::test
