@@ -6,7 +6,6 @@
 #include <atomic>
 #include <cstdint>
 #include <exception>
-#include <iterator>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -58,33 +57,6 @@ inline std::vector<std::size_t> chunk_bounds(std::size_t n, std::size_t grain) {
   for (std::size_t s = grain; s < n; s += grain) b.push_back(s);
   b.push_back(n);
   return b;
-}
-
-// Sorts and deduplicates each chunk's vector, then merges them pairwise (in parallel), keeping
-// the result independent of the number of threads.
-template <class T>
-std::vector<T> sorted_union(std::vector<std::vector<T>> parts, int threads) {
-  if (parts.empty()) return {};
-  parallel_for(parts.size(), threads, [&](std::size_t c) {
-    std::sort(parts[c].begin(), parts[c].end());
-    parts[c].erase(std::unique(parts[c].begin(), parts[c].end()), parts[c].end());
-  });
-  while (parts.size() > 1) {
-    std::vector<std::vector<T>> next((parts.size() + 1) / 2);
-    parallel_for(next.size(), threads, [&](std::size_t c) {
-      if (2 * c + 1 == parts.size()) {
-        next[c] = std::move(parts[2 * c]);
-        return;
-      }
-      auto& a = parts[2 * c];
-      auto& b = parts[2 * c + 1];
-      next[c].reserve(a.size() + b.size());
-      std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(next[c]));
-      std::vector<T>().swap(a), std::vector<T>().swap(b);
-    });
-    parts = std::move(next);
-  }
-  return std::move(parts.front());
 }
 
 }  // namespace cutcell

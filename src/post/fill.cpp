@@ -52,15 +52,13 @@ double LevelFiller::cell_volume_below(CellId c, double level) const {
         if (pin != qin) clipped.push_back(p + ((level - p[a]) / (q[a] - p[a])) * (q - p));
       }
       if (clipped.size() < 3) continue;
-      // Area-weighted centroid and vector area, in the cell's local frame for precision.
+      // Fan triangles in the cell's local frame (for precision): each adds S_a times its centroid height.
       const Vec3 o{g.plane[0][idx[0]], g.plane[1][idx[1]], g.plane[2][idx[2]]};
-      Vec3 s{0, 0, 0};
       double moment = 0;  // integral of (x_a - level) n_a dA
       const Vec3 p0 = clipped[0] - o;
       for (std::size_t k = 1; k + 1 < clipped.size(); ++k) {
         const Vec3 p1 = clipped[k] - o, p2 = clipped[k + 1] - o;
         const Vec3 tri = 0.5 * cross(p1 - p0, p2 - p0);
-        s = s + tri;
         moment += tri[a] * ((p0[a] + p1[a] + p2[a]) / 3 + o[a] - level);
       }
       volume += moment;
