@@ -65,6 +65,23 @@ double surface_area(const TriangleMesh& m) {
   return a / 2;
 }
 
+namespace {
+void check_duplicates(const TriangleMesh& m, const std::string& where) {
+  std::vector<std::pair<Tri, std::uint32_t>> sorted;
+  sorted.reserve(m.triangles.size());
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
+    Tri k = m.triangles[t];
+    std::sort(k.begin(), k.end());
+    sorted.push_back({k, t});
+  }
+  std::sort(sorted.begin(), sorted.end());
+  for (std::size_t k = 1; k < sorted.size(); ++k)
+    if (sorted[k].first == sorted[k - 1].first)
+      fail(ErrorKind::BadInput, where + ": duplicate facets " + std::to_string(m.facet[sorted[k - 1].second]) + " and " +
+                                    std::to_string(m.facet[sorted[k].second]) + " have the same three corners; remove one");
+}
+}  // namespace
+
 BodyCheck check_topology(Body& body, const WarningSink& warn) {
   TriangleMesh& m = body.mesh;
   const std::string where = body.source;
@@ -72,28 +89,78 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     fail(ErrorKind::BadInput, where + ": no usable facets: every facet has coincident corners (in a binary STL, float32 rounding "
                                       "merges the corners of features that are small for their distance from the origin)");
   auto facet = [&](std::uint32_t t) { return "facet " + std::to_string(m.facet[t]); };
+  check_duplicates(m, where);
   auto edges = sorted_edges(m);
   std::vector<std::uint32_t> parent(m.triangles.size());
   std::iota(parent.begin(), parent.end(), 0u);
+  // Neighbours across each edge, and whether they traverse it the same way (then one is flipped).
+  struct Link {
+    std::uint32_t other;
+    bool same_direction;
+  };
+  std::vector<std::vector<Link>> links(m.triangles.size());
+  std::size_t open_edges = 0;
+  const DirectedEdge* first_open = nullptr;
   for (std::size_t b = 0; b < edges.size();) {
     std::size_t e = b;
     while (e < edges.size() && edges[e].key() == edges[b].key()) ++e;
     const auto& first = edges[b];
     const std::size_t uses = e - b;
-    if (uses == 1)
-      fail(ErrorKind::BadInput, where + ": surface is not closed: edge " + describe_edge(m, first.lo, first.hi) +
-                                    " of " + facet(first.tri) + " has no neighbour (a hole in the surface); close it before meshing");
+    if (uses == 1) {
+      if (!first_open) first_open = &first;
+      ++open_edges;
+      b = e;
+      continue;
+    }
     if (uses > 2)
       fail(ErrorKind::BadInput, where + ": non-manifold edge " + describe_edge(m, first.lo, first.hi) + " shared by " +
                                     std::to_string(uses) + " facets (" + facet(first.tri) + ", " + facet(edges[b + 1].tri) +
                                     ", ...); split the touching solids into separate files");
-    if (first.forward == edges[b + 1].forward)
-      fail(ErrorKind::BadInput, where + ": inconsistent orientation: " + facet(first.tri) + " and " +
-                                    facet(edges[b + 1].tri) + " traverse edge " + describe_edge(m, first.lo, first.hi) +
-                                    " in the same direction; re-orient the facets consistently");
+    const bool same = first.forward == edges[b + 1].forward;
+    links[first.tri].push_back({edges[b + 1].tri, same});
+    links[edges[b + 1].tri].push_back({first.tri, same});
     parent[find_root(parent, first.tri)] = find_root(parent, edges[b + 1].tri);
     b = e;
   }
+  if (open_edges)
+    fail(ErrorKind::BadInput, where + ": surface is not closed: " + std::to_string(open_edges) + " edge(s) without a neighbour, first " +
+                                  describe_edge(m, first_open->lo, first_open->hi) + " of " + facet(first_open->tri) +
+                                  " (a hole in the surface); close it before meshing");
+  // Orientation: walk each shell, giving every facet its parity relative to the shell's first;
+  // the minority is re-oriented (single flipped facets), a contradiction means no orientation.
+  std::vector<std::int8_t> parity(m.triangles.size(), -1);
+  std::size_t reoriented = 0;
+  std::uint32_t first_reoriented = 0;
+  for (std::uint32_t seed = 0; seed < m.triangles.size(); ++seed) {
+    if (parity[seed] >= 0) continue;
+    std::vector<std::uint32_t> shell{seed}, stack{seed};
+    parity[seed] = 0;
+    while (!stack.empty()) {
+      const std::uint32_t t = stack.back();
+      stack.pop_back();
+      for (const auto& l : links[t]) {
+        const std::int8_t want = std::int8_t(parity[t] ^ (l.same_direction ? 1 : 0));
+        if (parity[l.other] < 0) {
+          parity[l.other] = want;
+          shell.push_back(l.other);
+          stack.push_back(l.other);
+        } else if (parity[l.other] != want) {
+          fail(ErrorKind::BadInput, where + ": the surface cannot be oriented consistently (a Moebius-like shell through " + facet(t) +
+                                        " and " + facet(l.other) + ")");
+        }
+      }
+    }
+    std::size_t odd = 0;
+    for (auto t : shell) odd += parity[t];
+    const std::int8_t minority = odd * 2 > shell.size() ? 0 : 1;
+    for (auto t : shell)
+      if (parity[t] == minority) {
+        std::swap(m.triangles[t][1], m.triangles[t][2]);
+        if (reoriented++ == 0) first_reoriented = t;
+      }
+  }
+  if (reoriented && warn)
+    warn(where + ": re-oriented " + std::to_string(reoriented) + " facet(s) to match their neighbours (first: " + facet(first_reoriented) + ")");
   BodyCheck check;
   for (std::uint32_t t = 0; t < parent.size(); ++t) check.shells += find_root(parent, t) == t;
   check.volume = enclosed_volume(m);

@@ -52,8 +52,8 @@ BAD = {
     "truncated_ascii.stl": (ascii(BOX)[:300].encode(), 2, "truncated"),
     "garbage_token.stl": (ascii(BOX).replace("outer loop", "outer lop", 1).encode(), 2, "expected 'loop'"),
     "open_box.stl": (binary(BOX[:-1]), 2, "not closed"),
-    "non_manifold.stl": (binary(BOX + shifted(BOX, (1, 0, 0))[8:10]), 2, "non-manifold"),
-    "flipped_facet.stl": (binary(BOX[:5] + [(BOX[5][0], BOX[5][2], BOX[5][1])] + BOX[6:]), 2, "inconsistent orientation"),
+    "non_manifold.stl": (binary(BOX + shifted(BOX, (1, 1, 0))), 2, "non-manifold"),
+    "duplicate_facet.stl": (binary(BOX + [BOX[4]]), 2, "duplicate facets 5 and 13"),
     "self_intersecting.stl": (ascii(BOX + shifted(BOX, (0.5, 0.5, 0.5)), "two").encode(), 3, "intersects itself"),
     "nested_same_orientation.stl": (ascii(BOX + [tuple(tuple(0.25 + 0.5 * c for c in v) for v in t) for t in BOX]).encode(), 3,
                                     "nested with the same orientation"),
@@ -70,6 +70,7 @@ GOOD = {
     "ascii_no_endsolid.stl": ascii(BOX).rsplit("endsolid", 1)[0].encode(),
     "minus_zero.stl": ascii(BOX).replace("vertex 0 0 0", "vertex -0.0 0 -0", 1).encode(),
     "inward_box.stl": binary([(t[0], t[2], t[1]) for t in BOX]),
+    "flipped_facet.stl": binary(BOX[:5] + [(BOX[5][0], BOX[5][2], BOX[5][1])] + BOX[6:]),
     "far_from_origin.stl": ascii(shifted(BOX, (1e9, 1e9, 1e9)), fmt="%.17g").encode(),
 }
 

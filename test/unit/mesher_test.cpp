@@ -197,10 +197,27 @@ TEST(Validation, OpenSurfaceIsAnErrorNamingTheFacet) {
   }
 }
 
-TEST(Validation, InconsistentOrientationIsAnError) {
+TEST(Validation, SingleFlippedFacetIsReoriented) {
   auto m = box({0, 0, 0}, {1, 1, 1});
   std::swap(m.triangles[3][1], m.triangles[3][2]);
-  EXPECT_THROW(mesh_one(make_body(m), cells_grid(1000)), Error);
+  std::vector<std::string> warnings;
+  Reporter rep{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
+  const auto r = mesh_bodies({make_body(m)}, cells_grid(1000), rep);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("re-oriented 1 facet"), std::string::npos) << warnings[0];
+  EXPECT_NEAR(r.mesh_volume, 1.0, 1e-15);
+  expect_consistent(r);
+}
+
+TEST(Validation, DuplicateFacetsAreNamed) {
+  auto m = box({0, 0, 0}, {1, 1, 1});
+  m.triangles.push_back(m.triangles[2]);
+  try {
+    mesh_one(make_body(m), cells_grid(1000));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("duplicate facets 3 and 13"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Validation, SelfIntersectionIsAnError) {
