@@ -12,6 +12,7 @@ struct OutputOptions {
   std::string dir;
   int precision = 6;  // digits after the decimal point in cells.txt
   double total_seconds = 0;
+  int threads = 0;  // files written side by side (0: all cores)
 };
 
 // One line per cell that holds a cut-cell record, fractions summed over the bodies in it.

@@ -114,6 +114,7 @@ int mesh_command(const std::vector<std::string>& args) {
   MeshResult result = run_mesher(options, reporter);
   if (reporter.progress) reporter.progress("write");
   out.total_seconds = elapsed();
+  out.threads = options.settings.threads;
   io::write_outputs(result, out);
   const double rel = (result.fraction_volume - result.mesh_volume) / result.mesh_volume;
   std::fprintf(stderr, "cutcell: %lld cells (%lld x %lld x %lld), %lld cut, %lld inner; volume: fractions %.12g vs mesh %.12g (rel. diff %.2e); %.2f s -> %s\n",

@@ -1,4 +1,5 @@
 #include <cutcell/error.hpp>
+#include <cutcell/parallel.hpp>
 #include <cutcell/writers.hpp>
 
 #include "io/atomic_file.hpp"
@@ -365,19 +366,21 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   if (!fs::is_directory(dir)) fail(ErrorKind::BadInput, options.dir + ": cannot create output folder");
   const auto refs = records_in_cell_order(r);
   const auto merged = merged_fractions(r);
+  // The five files are written side by side (largest first), each to its own temporary file.
+  const std::vector<std::pair<const char*, std::function<void(std::ostream&)>>> writers{
+      {"grid.vti", [&](std::ostream& o) { write_grid_vti(r, merged, o); }},
+      {"mesh.ccm", [&](std::ostream& o) { write_ccm(r, refs, o); }},
+      {"surface.vtp", [&](std::ostream& o) { write_surface_vtp(r, o); }},
+      {"cells.txt", [&](std::ostream& o) { write_cells_txt(r, refs, options.precision, o); }},
+      {"summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, o); }}};
   std::vector<std::unique_ptr<AtomicFile>> files;
-  auto make = [&](const char* name, auto&& writer) {
-    files.push_back(std::make_unique<AtomicFile>(dir / name));
-    guarded(dir / name, [&] {
-      writer(files.back()->stream());
-      files.back()->finish();
+  for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name));
+  parallel_for(writers.size(), options.threads, [&](std::size_t k) {
+    guarded(dir / writers[k].first, [&] {
+      writers[k].second(files[k]->stream());
+      files[k]->finish();
     });
-  };
-  make("cells.txt", [&](std::ostream& o) { write_cells_txt(r, refs, options.precision, o); });
-  make("grid.vti", [&](std::ostream& o) { write_grid_vti(r, merged, o); });
-  make("surface.vtp", [&](std::ostream& o) { write_surface_vtp(r, o); });
-  make("mesh.ccm", [&](std::ostream& o) { write_ccm(r, refs, o); });
-  make("summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, o); });
+  });
   for (auto& f : files) f->commit();  // all complete: now replace the old files
 }
 
