@@ -207,7 +207,8 @@ class CellBuilder {
     const CellId id = span.cell;
     const std::size_t b = span.begin, e = span.end;
     const auto idx = grid_.cell_index(id);
-    const Vec3& h = grid_.spacing;
+    const double wx = grid_.width(0, idx[0]), wy = grid_.width(1, idx[1]), wz = grid_.width(2, idx[2]);
+    const double face_scale = wx * wy + wy * wz + wz * wx;  // for "zero area" of a body face
     CutCell cell;
     cell.cell = id;
     cell.first_face = out.faces.size();
@@ -221,7 +222,6 @@ class CellBuilder {
       three_v += piece.p_dot_s;
       magnitude += std::abs(piece.p_dot_s);
       closure = closure + piece.face.vector_area;
-      const double face_scale = h[0] * h[1] + h[1] * h[2] + h[2] * h[0];
       const double area = norm(piece.face.vector_area);
       if (!piece.on_face && area > 1e-13 * face_scale) cut = true;
     }
@@ -229,11 +229,12 @@ class CellBuilder {
       const int u = next_axis(a), v = next_axis(u);
       const double lo = face_area(a, idx[a], idx[u], idx[v]);
       const double hi = face_area(a, idx[a] + 1, idx[u], idx[v]);
-      const double full = (grid_.plane[u][idx[u] + 1] - grid_.plane[u][idx[u]]) * (grid_.plane[v][idx[v] + 1] - grid_.plane[v][idx[v]]);
+      const double full = grid_.width(u, idx[u]) * grid_.width(v, idx[v]);
       cell.af[2 * a] = lo / full;
       cell.af[2 * a + 1] = hi / full;
-      three_v += (grid_.plane[a][idx[a] + 1] - grid_.plane[a][idx[a]]) * hi;
-      magnitude += std::abs((grid_.plane[a][idx[a] + 1] - grid_.plane[a][idx[a]]) * hi);
+      const double term = grid_.width(a, idx[a]) * hi;
+      three_v += term;
+      magnitude += std::abs(term);
       closure[a] += hi - lo;
     }
     const double volume = grid_.cell_volume(idx);
