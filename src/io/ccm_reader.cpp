@@ -79,10 +79,14 @@ CcmMesh read_ccm(const std::string& path) {
   m.body.resize(n);
   in.bytes(m.type.data(), n);
   in.bytes(m.body.data(), 2 * n);
-  in.need(nrec * 88, "records");
-  in.need(nrec * 88 + nfaces * 48, "body faces");
-  if (in.remaining() != nrec * 88 + nfaces * 48 + npoints * 24)
-    fail(ErrorKind::BadInput, path + ": mesh.ccm size does not match its counts");
+  // Each count is bounded by the bytes left before it is multiplied, so that no product or sum
+  // of counts can wrap in 64 bits (a wrapped sum once matched the file size).
+  const std::uint64_t left = in.remaining();
+  if (nrec > left / 88 || nfaces > left / 48 || npoints > left / 24 ||
+      left != nrec * 88 + nfaces * 48 + npoints * 24)
+    fail(ErrorKind::BadInput, path + ": mesh.ccm size does not match its counts (" + std::to_string(nrec) + " records, " +
+                                  std::to_string(nfaces) + " body faces, " + std::to_string(npoints) + " points in " +
+                                  std::to_string(left) + " bytes)");
   m.records.resize(nrec);
   for (auto& r : m.records) {
     r.cell = in.get<std::int64_t>();
@@ -93,7 +97,7 @@ CcmMesh read_ccm(const std::string& path) {
     r.first_face = in.get<std::uint64_t>();
     r.face_count = in.get<std::uint32_t>();
     in.get<std::uint32_t>();
-    if (r.cell < 0 || std::uint64_t(r.cell) >= n || r.first_face + r.face_count > nfaces)
+    if (r.cell < 0 || std::uint64_t(r.cell) >= n || r.first_face > nfaces || r.face_count > nfaces - r.first_face)
       fail(ErrorKind::BadInput, path + ": corrupt record for cell " + std::to_string(r.cell));
   }
   m.faces.resize(nfaces);
@@ -104,7 +108,7 @@ CcmMesh read_ccm(const std::string& path) {
     f.point_count = in.get<std::uint32_t>();
     in.get<std::uint32_t>();
     for (double& v : f.vector_area) v = in.get<double>();
-    if (f.first_point + f.point_count > npoints || f.point_count < 3) fail(ErrorKind::BadInput, path + ": corrupt body face");
+    if (f.first_point > npoints || f.point_count > npoints - f.first_point || f.point_count < 3) fail(ErrorKind::BadInput, path + ": corrupt body face");
   }
   m.points.resize(npoints);
   for (auto& p : m.points)
