@@ -127,4 +127,13 @@ inline TriangleMesh merged(TriangleMesh a, const TriangleMesh& b, bool flip_b = 
   return a;
 }
 
+// Vertices at the same place merged, as the readers do (merged() keeps both copies).
+inline TriangleMesh welded(const TriangleMesh& m) {
+  TriangleSoup soup;
+  soup.source = "shape";
+  for (const auto& t : m.triangles)
+    for (auto v : t) soup.corners.push_back(m.vertices[v]);
+  return io::weld(soup, nullptr);
+}
+
 }  // namespace cutcell::test

@@ -12,6 +12,7 @@
 #include <CGAL/boost/graph/generators.h>
 
 #include <chrono>
+#include <map>
 #include <set>
 
 namespace cutcell::exact {
@@ -19,17 +20,60 @@ namespace {
 using K = CGAL::Exact_predicates_exact_constructions_kernel;
 using Mesh = CGAL::Surface_mesh<K::Point_3>;
 using Nef = CGAL::Nef_polyhedron_3<K>;
+
+// The body's shells (facets connected across edges), each as its own mesh: a Surface_mesh cannot
+// hold two shells that touch at a vertex, so one mesh of the whole body would lose facets there.
+std::vector<Mesh> shell_meshes(const TriangleMesh& m) {
+  std::vector<std::uint32_t> parent(m.triangles.size());
+  for (std::uint32_t t = 0; t < parent.size(); ++t) parent[t] = t;
+  auto root = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> edge_owner;
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      auto e = std::minmax(m.triangles[t][c], m.triangles[t][(c + 1) % 3]);
+      auto [it, fresh] = edge_owner.emplace(e, t);
+      if (!fresh) parent[root(t)] = root(it->second);
+    }
+  std::map<std::uint32_t, Mesh> shells;
+  std::map<std::uint32_t, std::map<std::uint32_t, Mesh::Vertex_index>> vertex_of;
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
+    const auto r = root(t);
+    Mesh& mesh = shells[r];
+    std::array<Mesh::Vertex_index, 3> v;
+    for (int c = 0; c < 3; ++c) {
+      const auto id = m.triangles[t][c];
+      auto [it, fresh] = vertex_of[r].emplace(id, Mesh::Vertex_index());
+      if (fresh) it->second = mesh.add_vertex(K::Point_3(m.vertices[id][0], m.vertices[id][1], m.vertices[id][2]));
+      v[c] = it->second;
+    }
+    mesh.add_face(v[0], v[1], v[2]);
+  }
+  std::vector<Mesh> out;
+  for (auto& [r, mesh] : shells) out.push_back(std::move(mesh));
+  return out;
+}
 }  // namespace
 
 void verify_nef(const Grid& grid, const Body& body, const mesh::BodyCells& cells, double tolerance, VerifyReport& report) {
   const auto t0 = std::chrono::steady_clock::now();
   report.method = "nef";
-  Mesh solid_mesh;
-  for (const auto& v : body.mesh.vertices) solid_mesh.add_vertex(K::Point_3(v[0], v[1], v[2]));
-  for (const auto& t : body.mesh.triangles)
-    solid_mesh.add_face(Mesh::Vertex_index(t[0]), Mesh::Vertex_index(t[1]), Mesh::Vertex_index(t[2]));
-  const Nef solid(solid_mesh);
-  const CGAL::Side_of_triangle_mesh<Mesh, K> side_of(solid_mesh);
+  // The solid is the symmetric difference of its shells (a cavity's shell lies inside its outer
+  // one), and a point is inside when an odd number of shells hold it.
+  const auto shells = shell_meshes(body.mesh);
+  Nef solid;
+  std::vector<CGAL::Side_of_triangle_mesh<Mesh, K>> sides;
+  for (const auto& shell : shells) {
+    solid = solid ^ Nef(shell);
+    sides.emplace_back(shell);
+  }
+  auto side_of = [&](const K::Point_3& p) {
+    int inside = 0;
+    for (const auto& side : sides) inside += side(p) == CGAL::ON_BOUNDED_SIDE;
+    return inside % 2 ? CGAL::ON_BOUNDED_SIDE : CGAL::ON_UNBOUNDED_SIDE;
+  };
   // Planes that hold an input triangle: only there can a box face be a wall.
   std::array<std::set<double>, 3> wall_planes;
   for (const auto& t : body.mesh.triangles)

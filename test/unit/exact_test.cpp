@@ -54,6 +54,10 @@ std::vector<Degenerate> catalogue() {
   // A sliver far thinner than a cell.
   c.push_back({"sliver", {transformed(box({-0.6, -0.6, -1e-7}, {0.6, 0.6, 1e-7}), rotation({0.3, 0.2, 1}, 0.2), {1, 1, 1})},
                cells_grid(4000)});
+  // Two shells of one body touching at a vertex, which lies on a grid node (a non-manifold vertex:
+  // the edges are fine, the crossings meet at the node).
+  c.push_back({"shells_touching_at_a_vertex", {welded(merged(box({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}), box({0.75, 0.75, 0.75}, {1.3, 1.2, 1.1})))},
+               dx_grid(0.25, {0, 0, 0}, {7, 7, 7}), true});
   // Coordinates offset by 1e6, and a model scaled to 1e-4.
   c.push_back({"offset_1e6", {transformed(uv_sphere({0, 0, 0}, 1.0, 12, 24), rotation({1, 1, 1}, 0.3), {1e6, -1e6, 1e6})}, cells_grid(8000)});
   c.push_back({"scaled_1em4", {transformed(torus({0, 0, 0}, 1e-4, 3e-5, 12, 24), rotation({1, 0, 0}, 0.5), {0, 0, 0})}, cells_grid(8000)});
