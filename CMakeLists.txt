@@ -27,11 +27,10 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # CGAL's own precondition checks stay on in Debug; in Release they cost a lot in the union/validation.
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 
-# --- the parts that need CGAL: readers of OFF/OBJ/PLY and the intersection checks -------------------
+# --- the parts that need CGAL: the intersection checks and the union -------------------
 # Kept in their own object library so that only these translation units pay for CGAL's headers
 # (precompiled once); they are linked into the one cutcell library below.
 add_library(cutcell_cgal OBJECT
-  src/io/cgal_reader.cpp
   src/geometry/intersections.cpp
   src/geometry/union.cpp
 )
@@ -49,7 +48,9 @@ target_link_libraries(cutcell_exact PRIVATE CGAL::CGAL PkgConfig::GMP)
 
 # --- the library: every stage, no CGAL headers outside the files above -----------------------------
 add_library(cutcell_lib STATIC
+  src/io/text.cpp
   src/io/stl_reader.cpp
+  src/io/polygon_reader.cpp
   src/io/read_model.cpp
   src/io/weld.cpp
   src/io/atomic_file.cpp

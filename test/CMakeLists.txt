@@ -21,10 +21,12 @@ if(EXISTS ${CGAL_DATA_ARCHIVE} AND NOT EXISTS ${CGAL_DATA_DIR}/data/meshes)
   file(ARCHIVE_EXTRACT INPUT ${CGAL_DATA_ARCHIVE} DESTINATION ${CGAL_DATA_DIR} PATTERNS "data/meshes/*")
 endif()
 
-add_executable(oracle_tests oracle/exact_oracle.cpp oracle/real_meshes_test.cpp)
+add_executable(oracle_tests oracle/exact_oracle.cpp oracle/real_meshes_test.cpp oracle/cgal_reader.cpp
+                            oracle/readers_vs_cgal_test.cpp)
 target_include_directories(oracle_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(oracle_tests PRIVATE cutcell_lib CGAL::CGAL GTest::gtest_main)
-target_compile_definitions(oracle_tests PRIVATE CUTCELL_CGAL_DATA="${CGAL_DATA_DIR}/data/meshes")
+target_compile_definitions(oracle_tests PRIVATE CUTCELL_CGAL_DATA="${CGAL_DATA_DIR}/data/meshes"
+                                                CUTCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(oracle_tests DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST PROPERTIES LABELS oracle)
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

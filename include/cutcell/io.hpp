@@ -1,5 +1,6 @@
 #pragma once
-// Reading models: STL (our own reader, binary and ASCII) and OFF/OBJ/PLY (through CGAL), welded
+// Reading models: STL (binary and ASCII), OFF, OBJ and PLY (text and binary), all with our own
+// readers (CGAL 5.5's accept malformed files or crash on them; see the readers' sources), welded
 // into indexed triangle meshes, one Body per input file (or per `solid` block of an ASCII STL).
 #include <cutcell/notation.hpp>
 
@@ -40,8 +41,11 @@ std::vector<TriangleSoup> read_stl(const std::string& path, const WarningSink& w
 // Parses STL bytes already in memory (used by read_stl and the tests).
 std::vector<TriangleSoup> parse_stl(const std::string& bytes, const std::string& source,
                                     const WarningSink& warn);
-// Reads OFF, OBJ or PLY through CGAL; polygons with more than three corners are fanned.
-TriangleSoup read_polygon_file(const std::string& path);
+enum class PolygonFormat { off, obj, ply };
+// Parses an OFF, OBJ or PLY file's bytes; polygons with more than three corners are fanned from
+// their first corner. Colours, normals, texture coordinates and other elements are ignored.
+TriangleSoup parse_polygon_file(const std::string& bytes, const std::string& source, PolygonFormat format,
+                                const WarningSink& warn);
 // Any supported format, by extension (.stl, .off, .obj, .ply; case-insensitive).
 std::vector<TriangleSoup> read_model(const std::string& path, const WarningSink& warn);
 

@@ -1,3 +1,5 @@
+#include "geometry/predicates.hpp"
+
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
 
@@ -80,6 +82,40 @@ void check_duplicates(const TriangleMesh& m, const std::string& where) {
       fail(ErrorKind::BadInput, where + ": duplicate facets " + std::to_string(m.facet[sorted[k - 1].second]) + " and " +
                                     std::to_string(m.facet[sorted[k].second]) + " have the same three corners; remove one");
 }
+// Removes the facets whose corners are exactly collinear (they bound nothing) and returns their
+// facet numbers. Whether the surface is closed without them is decided by the edge check after.
+std::vector<std::uint32_t> drop_zero_area_facets(TriangleMesh& m) {
+  std::vector<std::uint32_t> dropped;
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    const auto& tri = m.triangles[t];
+    if (normal_signs(m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]]) == std::array<std::int8_t, 3>{0, 0, 0}) {
+      dropped.push_back(m.facet[t]);
+      continue;
+    }
+    m.triangles[kept] = tri;
+    m.facet[kept++] = m.facet[t];
+  }
+  m.triangles.resize(kept);
+  m.facet.resize(kept);
+  return dropped;
+}
+// Vertices no facet uses (left by dropped facets) would widen the grid around the model.
+void remove_unused_vertices(TriangleMesh& m) {
+  std::vector<std::uint32_t> index(m.vertices.size(), 0);
+  for (const auto& t : m.triangles)
+    for (auto v : t) index[v] = 1;
+  std::uint32_t kept = 0;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (index[v]) {
+      m.vertices[kept] = m.vertices[v];
+      index[v] = kept++;
+    }
+  if (kept == m.vertices.size()) return;
+  m.vertices.resize(kept);
+  for (auto& t : m.triangles)
+    for (auto& v : t) v = index[v];
+}
 }  // namespace
 
 BodyCheck check_topology(Body& body, const WarningSink& warn) {
@@ -89,6 +125,9 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     fail(ErrorKind::BadInput, where + ": no usable facets: every facet has coincident corners (in a binary STL, float32 rounding "
                                       "merges the corners of features that are small for their distance from the origin)");
   auto facet = [&](std::uint32_t t) { return "facet " + std::to_string(m.facet[t]); };
+  const auto zero_area = drop_zero_area_facets(m);
+  if (m.triangles.empty()) fail(ErrorKind::BadInput, where + ": no usable facets: every facet has zero area (collinear corners)");
+  remove_unused_vertices(m);
   check_duplicates(m, where);
   auto edges = sorted_edges(m);
   std::vector<std::uint32_t> parent(m.triangles.size());
@@ -122,6 +161,12 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     parent[find_root(parent, first.tri)] = find_root(parent, edges[b + 1].tri);
     b = e;
   }
+  if (open_edges && !zero_area.empty())
+    // A sliver whose long edge is matched by two short ones on the other side (a T-junction):
+    // the surface is closed only through a facet that encloses nothing, which cannot be meshed.
+    fail(ErrorKind::BadInput, where + ": facet " + std::to_string(zero_area.front()) + " has zero area (collinear corners) and the surface "
+                                  "is not closed without it (" + std::to_string(open_edges) + " open edge(s), first " +
+                                  describe_edge(m, first_open->lo, first_open->hi) + "): a T-junction patched by a sliver; repair the model");
   if (open_edges)
     fail(ErrorKind::BadInput, where + ": surface is not closed: " + std::to_string(open_edges) + " edge(s) without a neighbour, first " +
                                   describe_edge(m, first_open->lo, first_open->hi) + " of " + facet(first_open->tri) +
@@ -159,6 +204,9 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
         if (reoriented++ == 0) first_reoriented = t;
       }
   }
+  if (!zero_area.empty() && warn)
+    warn(where + ": dropped " + std::to_string(zero_area.size()) + " zero-area facet(s) with collinear corners (first: facet " +
+         std::to_string(zero_area.front()) + "); the surface stays closed without them");
   if (reoriented && warn)
     warn(where + ": re-oriented " + std::to_string(reoriented) + " facet(s) to match their neighbours (first: " + facet(first_reoriented) + ")");
   BodyCheck check;

@@ -1,10 +1,11 @@
 // Our own STL reader. CGAL 5.5's reader accepts malformed files (NaN coordinates, ASCII text in a
 // binary header, short facet counts), so STL is read here and checked strictly.
+#include "io/text.hpp"
+
 #include <cutcell/error.hpp>
 #include <cutcell/io.hpp>
 
 #include <algorithm>
-#include <charconv>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -50,78 +51,18 @@ TriangleSoup parse_binary(const std::string& bytes, const std::string& source, s
   return soup;
 }
 
-// Tokenizer for ASCII STL that tracks line numbers for messages.
-class AsciiCursor {
- public:
-  AsciiCursor(const std::string& text, std::string source) : s_(text), source_(std::move(source)) {
-    if (s_.size() >= 3 && s_.compare(0, 3, "\xEF\xBB\xBF") == 0) pos_ = 3;  // UTF-8 BOM
-  }
-  bool at_end() {
-    skip_space();
-    return pos_ >= s_.size();
-  }
-  std::string_view token() {
-    skip_space();
-    std::size_t b = pos_;
-    while (pos_ < s_.size() && !is_space(s_[pos_])) ++pos_;
-    return std::string_view(s_).substr(b, pos_ - b);
-  }
-  std::string rest_of_line() {
-    while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t')) ++pos_;
-    std::size_t b = pos_;
-    while (pos_ < s_.size() && s_[pos_] != '\n' && s_[pos_] != '\r') ++pos_;
-    return s_.substr(b, pos_ - b);
-  }
-  void expect(std::string_view keyword) {
-    auto t = token();
-    if (!iequals(t, keyword)) error("expected '" + std::string(keyword) + "', found " + shown(t));
-  }
-  double number() {
-    auto t = token();
-    double v = 0;
-    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-    if (t.empty() || ec == std::errc::invalid_argument || p != t.data() + t.size())
-      error("expected a number, found " + shown(t));
-    if (ec == std::errc::result_out_of_range || !std::isfinite(v))
-      error("number " + shown(t) + " is out of range or not finite");
-    return v + 0.0;
-  }
-  [[noreturn]] void error(const std::string& what) const {
-    const bool at_end = pos_ >= s_.size();
-    fail(ErrorKind::BadInput, source_ + ":" + std::to_string(line_) + ": " + what + (at_end ? " at the end of the file (truncated?)" : ""));
-  }
-  static bool iequals(std::string_view a, std::string_view b) {
-    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-             return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
-           });
-  }
-  std::size_t line() const { return line_; }
-
- private:
-  static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
-  static std::string shown(std::string_view t) {
-    if (t.empty()) return "end of file";
-    return "'" + std::string(t.substr(0, 40)) + "'";
-  }
-  void skip_space() {
-    while (pos_ < s_.size() && is_space(s_[pos_])) {
-      if (s_[pos_] == '\n') ++line_;
-      ++pos_;
-    }
-  }
-  const std::string& s_;
-  std::string source_;
-  std::size_t pos_ = 0;
-  std::size_t line_ = 1;
-};
+void expect(TokenStream& cur, std::string_view keyword) {
+  const auto t = cur.token();
+  if (!iequals(t, keyword)) cur.error("expected '" + std::string(keyword) + "', found " + shown(t));
+}
 
 std::vector<TriangleSoup> parse_ascii(const std::string& text, const std::string& source,
                                       const WarningSink& warn) {
-  AsciiCursor cur(text, source);
+  TokenStream cur(text, source);
   std::vector<TriangleSoup> solids;
   std::size_t facet_number = 0;
   while (!cur.at_end()) {
-    cur.expect("solid");
+    expect(cur, "solid");
     TriangleSoup soup;
     soup.source = source;
     soup.name = cur.rest_of_line();
@@ -129,27 +70,27 @@ std::vector<TriangleSoup> parse_ascii(const std::string& text, const std::string
     bool closed = false;
     while (!cur.at_end()) {
       auto t = cur.token();
-      if (AsciiCursor::iequals(t, "endsolid")) {
+      if (iequals(t, "endsolid")) {
         cur.rest_of_line();
         closed = true;
         break;
       }
-      if (!AsciiCursor::iequals(t, "facet")) cur.error("expected 'facet' or 'endsolid', found '" + std::string(t.substr(0, 40)) + "'");
+      if (!iequals(t, "facet")) cur.error("expected 'facet' or 'endsolid', found '" + std::string(t.substr(0, 40)) + "'");
       ++facet_number;
-      cur.expect("normal");
+      expect(cur, "normal");
       for (int i = 0; i < 3; ++i) cur.number();  // stored normal ignored: winding decides
-      cur.expect("outer");
-      cur.expect("loop");
+      expect(cur, "outer");
+      expect(cur, "loop");
       for (int c = 0; c < 3; ++c) {
-        cur.expect("vertex");
+        expect(cur, "vertex");
         Vec3 v{cur.number(), cur.number(), cur.number()};
         soup.corners.push_back(v);
       }
       auto end = cur.token();
-      if (AsciiCursor::iequals(end, "vertex"))
+      if (iequals(end, "vertex"))
         cur.error("facet " + std::to_string(facet_number) + " has more than three vertices; triangulate it");
-      if (!AsciiCursor::iequals(end, "endloop")) cur.error("expected 'endloop', found '" + std::string(end.substr(0, 40)) + "'");
-      cur.expect("endfacet");
+      if (!iequals(end, "endloop")) cur.error("expected 'endloop', found '" + std::string(end.substr(0, 40)) + "'");
+      expect(cur, "endfacet");
     }
     if (!closed && warn) warn(source + ": missing 'endsolid' at end of file");
     if (soup.corners.empty()) cur.error("solid '" + soup.name + "' has no facets");
@@ -162,7 +103,7 @@ std::vector<TriangleSoup> parse_ascii(const std::string& text, const std::string
 bool looks_like_ascii(const std::string& bytes) {
   std::size_t p = bytes.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   while (p < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[p]))) ++p;
-  return bytes.size() >= p + 5 && AsciiCursor::iequals(std::string_view(bytes).substr(p, 5), "solid");
+  return bytes.size() >= p + 5 && iequals(std::string_view(bytes).substr(p, 5), "solid");
 }
 
 }  // namespace

@@ -32,6 +32,33 @@ def shifted(tris, d):
     return [tuple(tuple(c + d[i] for i, c in enumerate(v)) for v in t) for t in tris]
 
 
+CUBE_POINTS = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]
+CUBE_QUADS = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
+
+
+def off(points=CUBE_POINTS, faces=CUBE_QUADS, header="OFF", counts=None):
+    nv, nf = counts or (len(points), len(faces))
+    return (f"{header}\n# a unit cube of quads\n{nv} {nf} 0\n" + "".join("%r %r %r\n" % p for p in points) +
+            "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in faces)).encode()
+
+
+def obj(points=CUBE_POINTS, faces=None):
+    faces = faces if faces is not None else [" ".join(str(i + 1) for i in f) for f in CUBE_QUADS]
+    return ("".join("v %r %r %r\n" % p for p in points) + "".join(f"f {f}\n" for f in faces)).encode()
+
+
+def ply(fmt="ascii", points=CUBE_POINTS, faces=CUBE_QUADS, vertex_count=None, before=""):
+    head = (f"ply\nformat {fmt} 1.0\n{before}element vertex {len(points) if vertex_count is None else vertex_count}\n"
+            "property float x\nproperty float y\nproperty float z\n"
+            f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n")
+    if fmt == "ascii":
+        return (head + "".join("%r %r %r\n" % p for p in points) +
+                "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in faces)).encode()
+    e = "<" if fmt == "binary_little_endian" else ">"
+    return (head.encode() + b"".join(struct.pack(e + "3f", *p) for p in points) +
+            b"".join(struct.pack(e + "B%di" % len(f), len(f), *f) for f in faces))
+
+
 BAD = {
     "empty.stl": (b"", 2, "empty"),
     "tiny.stl": (b"\x01\x02garbage", 2, "not an STL"),
@@ -58,6 +85,31 @@ BAD = {
     "nested_same_orientation.stl": (ascii(BOX + [tuple(tuple(0.25 + 0.5 * c for c in v) for v in t) for t in BOX]).encode(), 3,
                                     "nested with the same orientation"),
     "degenerate_only.stl": (binary([((0, 0, 0), (0, 0, 0), (1, 1, 1))] * 3), 2, "no usable facets"),
+    "sliver_t_junction.stl": (binary([t for t in BOX if t != ((0, 0, 1), (1, 1, 1), (0, 1, 1))] +
+                                     [((0, 0, 1), (0.5, 0.5, 1), (0, 1, 1)), ((0.5, 0.5, 1), (1, 1, 1), (0, 1, 1)),
+                                      ((0, 0, 1), (1, 1, 1), (0.5, 0.5, 1))]), 2, "facet 14 has zero area"),
+    "collinear_only.stl": (binary([((0, 0, 0), (1, 1, 1), (2, 2, 2)), ((0, 0, 0), (2, 2, 2), (1, 1, 1))]), 2, "every facet has zero area"),
+    # OFF, OBJ and PLY: the cases CGAL 5.5's readers get wrong and the fuzzer's kinds of input.
+    "off_corner_count_huge.off": (off().replace(b"4 0 3 2 1", b"3333333333333300 0 3 2 1"), 2, "declares 3333333333333300 corners"),
+    "off_counts_too_big.off": (off(counts=(4000000000, 6)), 2, "cannot fit"),
+    "off_index_out_of_range.off": (off(faces=CUBE_QUADS[:-1] + [(3, 0, 4, 9)]), 2, "refers to vertex 10 of 8"),
+    "off_nan.off": (off(points=CUBE_POINTS[:-1] + [(float("nan"), 1, 1)]), 2, "not finite"),
+    "off_binary.off": (b"OFF BINARY\n" + b"\0" * 64, 2, "binary OFF is not supported"),
+    "off_truncated.off": (off()[:-10], 2, "unexpected end of the file"),
+    "off_truncated_counts.off": (off()[:-30], 2, "cannot fit in the 78 bytes"),
+    "off_bad_keyword.off": (b"OFX\n8 6 0\n", 2, "not an OFF file"),
+    "obj_zero_index.obj": (obj(faces=["0 1 2"]), 2, "bad face corner '0'"),
+    "obj_back_past_first.obj": (obj(faces=["-9 -1 -2"]), 2, "counts back past the first vertex"),
+    "obj_two_corners.obj": (obj(faces=["1 2"]), 2, "has 2 corners"),
+    "obj_no_vertices.obj": (b"# nothing\ng group\n", 2, "no vertices"),
+    "obj_bad_number.obj": (obj().replace(b"v 1 0 0", b"v 1,0 0 0", 1), 2, "expected a number"),
+    "ply_property_before_element.ply": (ply(before="property float w\n"), 2, "'property' before any 'element'"),
+    "ply_count_huge.ply": (ply(vertex_count=4000000000), 2, "cannot fit in the file"),
+    "ply_no_end_header.ply": (b"ply\nformat ascii 1.0\nelement vertex 3\n", 2, "no 'end_header'"),
+    "ply_truncated_binary.ply": (ply("binary_little_endian")[:-10], 2, "ends early"),
+    "ply_point_cloud.ply": (ply(faces=[]), 2, "no faces"),
+    "ply_negative_index.ply": (ply(faces=CUBE_QUADS[:-1] + [(3, 0, 4, -7)]), 2, "negative or huge vertex index"),
+    "ply_unknown_format.ply": (ply("binary_middle_endian"), 2, "unknown PLY format"),
     "float_collapse.stl": (binary([tuple(tuple(1e9 + c * 1e-3 for c in v) for v in t) for t in BOX]), 2, "float32 rounding"),
 }
 
@@ -71,6 +123,15 @@ GOOD = {
     "minus_zero.stl": ascii(BOX).replace("vertex 0 0 0", "vertex -0.0 0 -0", 1).encode(),
     "inward_box.stl": binary([(t[0], t[2], t[1]) for t in BOX]),
     "flipped_facet.stl": binary(BOX[:5] + [(BOX[5][0], BOX[5][2], BOX[5][1])] + BOX[6:]),
+    "shells_touching_at_a_vertex.stl": binary(BOX + shifted(BOX, (1, 1, 1))),
+    "zero_area_pair.stl": binary(BOX + [((2, 0, 0), (3, 0, 0), (4, 0, 0)), ((2, 0, 0), (4, 0, 0), (3, 0, 0))]),
+    "cube_quads.off": off(),
+    "cube_colour.off": off(header="COFF").replace(b"0 0 0\n", b"0 0 0 255 0 0 255\n"),
+    "cube_slashes_negative.obj": b"# exported\nmtllib part.mtl\no part\n" + obj(faces=[]) + b"vn 0 0 1\nvt 0 0\n" +
+        b"".join(b"f " + b" ".join(b"%d/1/1" % (i - 8) for i in q) + b"\n" for q in CUBE_QUADS),
+    "cube_crlf.ply": ply().replace(b"\n", b"\r\n"),
+    "cube_binary_big_endian.ply": ply("binary_big_endian"),
+    "cube_binary_little_endian.ply": ply("binary_little_endian"),
     "far_from_origin.stl": ascii(shifted(BOX, (1e9, 1e9, 1e9)), fmt="%.17g").encode(),
 }
 

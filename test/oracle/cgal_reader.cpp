@@ -1,15 +1,15 @@
-// OFF/OBJ/PLY through CGAL's polygon soup readers (the library does these well; STL is ours).
+// OFF/OBJ/PLY through CGAL's polygon soup readers, fanned as cutcell fans polygons.
 #include <cutcell/error.hpp>
-#include <cutcell/io.hpp>
+#include "oracle/cgal_reader.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/IO/polygon_soup_io.h>
 
 #include <fstream>
 
-namespace cutcell::io {
+namespace cutcell::oracle {
 
-TriangleSoup read_polygon_file(const std::string& path) {
+TriangleSoup read_with_cgal(const std::string& path) {
   using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
   if (!std::ifstream(path)) fail(ErrorKind::BadInput, path + ": cannot open file");
   std::vector<Point> points;
@@ -37,4 +37,4 @@ TriangleSoup read_polygon_file(const std::string& path) {
   return soup;
 }
 
-}  // namespace cutcell::io
+}  // namespace cutcell::oracle
