@@ -6,6 +6,9 @@
 #include <gmpxx.h>
 
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
 #include <numeric>
 #include <sstream>
 
@@ -116,6 +119,84 @@ void remove_unused_vertices(TriangleMesh& m) {
   for (auto& t : m.triangles)
     for (auto& v : t) v = index[v];
 }
+// Winding number of a closed shell around p (solid angles by Van Oosterom and Strackee), rounded:
+// 1 inside an outward shell, -1 inside an inward one, 0 outside. p is never on the shell here
+// (it is a facet centroid of another shell, and shells meet at most at vertices).
+int winding_number(const TriangleMesh& m, const std::vector<std::uint32_t>& facets, const Vec3& p) {
+  double omega = 0;
+  for (auto t : facets) {
+    const Vec3 a = m.vertices[m.triangles[t][0]] - p, b = m.vertices[m.triangles[t][1]] - p, c = m.vertices[m.triangles[t][2]] - p;
+    const double la = norm(a), lb = norm(b), lc = norm(c);
+    omega += 2 * std::atan2(dot(a, cross(b, c)), la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la);
+  }
+  return int(std::lround(omega / (4 * std::numbers::pi)));
+}
+
+mpq_class six_volume(const TriangleMesh& m, const std::vector<std::uint32_t>& facets) {
+  mpq_class v = 0;
+  for (auto t : facets) {
+    const Vec3 &a = m.vertices[m.triangles[t][0]], &b = m.vertices[m.triangles[t][1]], &c = m.vertices[m.triangles[t][2]];
+    const mpq_class ax(a[0]), ay(a[1]), az(a[2]), bx(b[0]), by(b[1]), bz(b[2]), cx(c[0]), cy(c[1]), cz(c[2]);
+    v += ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx);
+  }
+  return v;
+}
+
+// Orientation of each shell from its nesting: a shell inside an even number of others bounds
+// material (outward), one inside an odd number a cavity (inward). A body whose every shell is the
+// other way round is flipped as a whole; an inward shell that no other shell holds is flipped on
+// its own (it can only be an inverted part). Other mismatches, such as a shell nested with the same
+// orientation, are ambiguous (a cavity or an overlapping part?) and the classification refuses them.
+// Returns six times the enclosed volume after the flips (exact).
+mpq_class orient_shells(TriangleMesh& m, const std::vector<std::uint32_t>& shell_of, const std::string& where,
+                        const WarningSink& warn, BodyCheck& check) {
+  std::map<std::uint32_t, std::vector<std::uint32_t>> shells;
+  for (std::uint32_t t = 0; t < shell_of.size(); ++t) shells[shell_of[t]].push_back(t);
+  check.shells = shells.size();
+  std::vector<const std::vector<std::uint32_t>*> facets;
+  std::vector<int> sign;
+  std::vector<mpq_class> volume;
+  for (const auto& [root, f] : shells) {
+    facets.push_back(&f);
+    volume.push_back(six_volume(m, f));
+    sign.push_back(sgn(volume.back()));
+  }
+  auto total = [&] {
+    mpq_class v = 0;
+    for (const auto& x : volume) v += x;
+    return v;
+  };
+  auto flip = [&](std::size_t s) {
+    for (auto t : *facets[s]) std::swap(m.triangles[t][1], m.triangles[t][2]);
+    volume[s] = -volume[s];
+  };
+  if (std::all_of(sign.begin(), sign.end(), [](int s) { return s > 0; })) return total();
+  std::vector<int> depth(facets.size(), 0);
+  if (facets.size() > 1)
+    for (std::size_t a = 0; a < facets.size(); ++a) {
+      const auto& t = m.triangles[facets[a]->front()];
+      const Vec3 centroid = (1.0 / 3.0) * (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]);
+      for (std::size_t b = 0; b < facets.size(); ++b)
+        if (b != a && winding_number(m, *facets[b], centroid) != 0) ++depth[a];
+    }
+  const auto expected = [&](std::size_t s) { return depth[s] % 2 ? -1 : 1; };
+  bool all_inverted = true;
+  for (std::size_t s = 0; s < facets.size(); ++s) all_inverted = all_inverted && sign[s] == -expected(s);
+  if (all_inverted) {
+    for (std::size_t s = 0; s < facets.size(); ++s) flip(s);
+    check.flipped = true;
+    if (warn) warn(where + ": surface is oriented inward; flipped it");
+    return total();
+  }
+  for (std::size_t s = 0; s < facets.size(); ++s)
+    if (depth[s] == 0 && sign[s] < 0) {
+      flip(s);
+      if (warn)
+        warn(where + ": the shell of facet " + std::to_string(m.facet[facets[s]->front()]) +
+             " is oriented inward but lies inside no other shell (an inverted part, not a cavity); flipped it");
+    }
+  return total();
+}
 }  // namespace
 
 BodyCheck check_topology(Body& body, const WarningSink& warn) {
@@ -210,17 +291,12 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
   if (reoriented && warn)
     warn(where + ": re-oriented " + std::to_string(reoriented) + " facet(s) to match their neighbours (first: " + facet(first_reoriented) + ")");
   BodyCheck check;
-  for (std::uint32_t t = 0; t < parent.size(); ++t) check.shells += find_root(parent, t) == t;
-  check.volume = enclosed_volume(m);
+  std::vector<std::uint32_t> shell_of(m.triangles.size());
+  for (std::uint32_t t = 0; t < parent.size(); ++t) shell_of[t] = find_root(parent, t);
+  check.volume = mpq_class(orient_shells(m, shell_of, where, warn, check) / 6).get_d();
   check.area = surface_area(m);
-  if (!(check.volume != 0))
+  if (!(check.volume > 0))
     fail(ErrorKind::BadInput, where + ": the closed surface encloses zero volume");
-  if (check.volume < 0) {
-    for (auto& t : m.triangles) std::swap(t[1], t[2]);
-    check.volume = -check.volume;
-    check.flipped = true;
-    if (warn) warn(where + ": surface is oriented inward; flipped it");
-  }
   return check;
 }
 

@@ -46,7 +46,8 @@ class BadInputs(unittest.TestCase):
                 self.assertEqual(os.listdir(out), [])
 
     def test_odd_but_valid_files(self):
-        volumes = {"ascii_two_solids.stl": 2.0, "shells_touching_at_a_vertex.stl": 2.0}
+        volumes = {"ascii_two_solids.stl": 2.0, "shells_touching_at_a_vertex.stl": 2.0,
+                   "one_shell_inverted.stl": 2.0, "hollow_box_all_inverted.stl": 0.875}
         for name in sorted(os.listdir(os.path.join(DATA, "good"))):
             with self.subTest(name), tempfile.TemporaryDirectory() as out:
                 p = run(os.path.join(DATA, "good", name), out)

@@ -124,6 +124,8 @@ GOOD = {
     "inward_box.stl": binary([(t[0], t[2], t[1]) for t in BOX]),
     "flipped_facet.stl": binary(BOX[:5] + [(BOX[5][0], BOX[5][2], BOX[5][1])] + BOX[6:]),
     "shells_touching_at_a_vertex.stl": binary(BOX + shifted(BOX, (1, 1, 1))),
+    "one_shell_inverted.stl": binary(BOX + [(t[0], t[2], t[1]) for t in shifted(BOX, (3, 0, 0))]),
+    "hollow_box_all_inverted.stl": binary([(t[0], t[2], t[1]) for t in BOX] + [tuple(tuple(0.25 + 0.5 * c for c in v) for v in t) for t in BOX]),
     "zero_area_pair.stl": binary(BOX + [((2, 0, 0), (3, 0, 0), (4, 0, 0)), ((2, 0, 0), (4, 0, 0), (3, 0, 0))]),
     "cube_quads.off": off(),
     "cube_colour.off": off(header="COFF").replace(b"0 0 0\n", b"0 0 0 255 0 0 255\n"),
