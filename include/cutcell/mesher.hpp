@@ -24,6 +24,8 @@ struct MeshSettings {
   bool exact_recompute = true; // recompute the cells the fast path flags on the exact path
   Verify verify = Verify::None;
   double tolerance = 1e-9;     // for --verify-exact
+  // Bytes per cell the writers will add (grid.vti's record index), for the memory check.
+  int writer_bytes_per_cell = 4;
 };
 
 struct MeshOptions {

@@ -13,6 +13,8 @@ struct OutputOptions {
   int precision = 6;  // digits after the decimal point in cells.txt
   double total_seconds = 0;
   int threads = 0;  // files written side by side (0: all cores)
+  // Which files to write (--format); summary.json is always written.
+  bool cells_txt = true, grid_vti = true, surface_vtp = true, mesh_ccm = true;
 };
 
 // One line per cell that holds a cut-cell record, fractions summed over the bodies in it.

@@ -17,6 +17,14 @@ namespace cutcell::cli {
 namespace po = boost::program_options;
 namespace {
 
+void set_formats(const std::string& text, io::OutputOptions& out) {
+  const auto f = parse_choices("format", text, {"cells", "vti", "vtp", "ccm"});
+  out.cells_txt = f.count("cells") > 0;
+  out.grid_vti = f.count("vti") > 0;
+  out.surface_vtp = f.count("vtp") > 0;
+  out.mesh_ccm = f.count("ccm") > 0;
+}
+
 po::options_description mesh_options() {
   po::options_description o("cutcell mesh [options] INPUT...\n\n"
                             "Meshes closed surface models (STL ASCII/binary, OFF, OBJ, PLY) into a uniform Cartesian\n"
@@ -30,6 +38,9 @@ po::options_description mesh_options() {
       ("dims", po::value<std::string>(), "cells per axis NX,NY,NZ (with --dx); default: enough to cover the model plus padding")
       ("output,o", po::value<std::string>()->default_value("cutcell-out"), "output folder (created if missing)")
       ("precision", po::value<std::string>()->default_value("6"), "digits after the decimal point in cells.txt")
+      ("format", po::value<std::string>()->default_value("cells,vti,vtp,ccm"),
+       "files to write, comma-separated: cells (cells.txt), vti (grid.vti, 59 bytes a cell), vtp (surface.vtp), "
+       "ccm (mesh.ccm, 3 bytes a cell); summary.json is always written")
       ("threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores; results are identical for any count")
       ("no-union", "mesh each body on its own even where bodies overlap (one cells.txt row per body and cell)")
       ("verify-exact", po::value<std::string>()->implicit_value("exact"),
@@ -100,6 +111,8 @@ int mesh_command(const std::vector<std::string>& args) {
   out.dir = vm["output"].as<std::string>();
   out.precision = int(parse_integer("precision", vm["precision"].as<std::string>(), 1));
   if (out.precision > 17) fail(ErrorKind::Usage, "--precision must be between 1 and 17");
+  set_formats(vm["format"].as<std::string>(), out);
+  options.settings.writer_bytes_per_cell = out.grid_vti ? 4 : 0;
   const bool quiet = vm.count("quiet") > 0;
 
   const auto start = std::chrono::steady_clock::now();

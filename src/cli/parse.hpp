@@ -2,8 +2,10 @@
 // Option values: numbers parsed locale-free, with a usage error that names the option.
 #include <cutcell/error.hpp>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -28,6 +30,24 @@ inline std::vector<double> parse_numbers(const std::string& option, const std::s
   }
   if (out.size() != count)
     fail(ErrorKind::Usage, "--" + option + " takes " + std::to_string(count) + " comma-separated numbers, got '" + text + "'");
+  return out;
+}
+
+// A comma-separated list of names, each one of `allowed`; a usage error names the first other one.
+inline std::set<std::string> parse_choices(const std::string& option, const std::string& text,
+                                           const std::vector<std::string>& allowed) {
+  std::set<std::string> out;
+  std::string all;
+  for (const auto& a : allowed) all += (all.empty() ? "" : ", ") + a;
+  for (std::size_t b = 0;;) {
+    const std::size_t e = text.find(',', b);
+    const std::string name = text.substr(b, e == std::string::npos ? std::string::npos : e - b);
+    if (std::find(allowed.begin(), allowed.end(), name) == allowed.end())
+      fail(ErrorKind::Usage, "--" + option + ": unknown name '" + name + "' (" + all + ")");
+    out.insert(name);
+    if (e == std::string::npos) break;
+    b = e + 1;
+  }
   return out;
 }
 

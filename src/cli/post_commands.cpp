@@ -100,13 +100,7 @@ int asm_command(const std::vector<std::string>& args) {
   const std::string avg = vm["node-average"].as<std::string>();
   if (avg == "volume") options.average = post::NodeAverage::Volume;
   else if (avg != "cells") fail(ErrorKind::Usage, "--node-average must be 'cells' or 'volume'");
-  const std::string formats = "," + vm["format"].as<std::string>() + ",";
-  for (std::size_t p = 1; p < formats.size();) {
-    const auto e = formats.find(',', p);
-    const std::string f = formats.substr(p, e - p);
-    if (f != "vtp" && f != "ply" && f != "stl") fail(ErrorKind::Usage, "--format: unknown format '" + f + "' (vtp, ply, stl)");
-    p = e + 1;
-  }
+  const auto formats = parse_choices("format", vm["format"].as<std::string>(), {"vtp", "ply", "stl"});
   const auto mesh = io::read_ccm(files[0]);
   // Every fill field is read and checked before anything is written.
   std::vector<std::vector<float>> fills;
@@ -125,9 +119,9 @@ int asm_command(const std::vector<std::string>& args) {
     char name[64];
     std::snprintf(name, sizeof name, "asm_%04zu", k + 1);
     names.push_back(std::string(name) + ".vtp");
-    if (formats.find(",vtp,") != std::string::npos) post::write_asm_vtp(dir + "/" + name + ".vtp", surface);
-    if (formats.find(",ply,") != std::string::npos) post::write_asm_ply(dir + "/" + name + ".ply", surface);
-    if (formats.find(",stl,") != std::string::npos) post::write_asm_stl(dir + "/" + name + ".stl", surface);
+    if (formats.count("vtp")) post::write_asm_vtp(dir + "/" + name + ".vtp", surface);
+    if (formats.count("ply")) post::write_asm_ply(dir + "/" + name + ".ply", surface);
+    if (formats.count("stl")) post::write_asm_stl(dir + "/" + name + ".stl", surface);
     if (!vm.count("quiet"))
       std::fprintf(stderr, "cutcell: step %zu: %zu polygons, enclosed volume %.9g, %zu open edges, max outside %.2e cells, %.2f ms\n", k + 1,
                    surface.polygons.size(), surface.enclosed_volume, surface.open_edges, surface.max_outside, 1e3 * surface.seconds);

@@ -294,7 +294,7 @@ std::string json_escape(const std::string& s) {
   return out;
 }
 
-void write_summary_json(const MeshResult& r, double total_seconds, std::ostream& o) {
+void write_summary_json(const MeshResult& r, double total_seconds, const std::vector<std::string>& files, std::ostream& o) {
   const Grid& g = r.grid;
   auto vec = [](const auto& v) { return "[" + full(double(v[0])) + ", " + full(double(v[1])) + ", " + full(double(v[2])) + "]"; };
   o << "{\n  \"grid\": {\"origin\": " << vec(g.origin + r.frame) << ", \"spacing\": " << vec(g.spacing) << ", \"dims\": ["
@@ -334,6 +334,9 @@ void write_summary_json(const MeshResult& r, double total_seconds, std::ostream&
   o << ", \"total\": " << full(total_seconds) << "},\n";
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
+  o << "  \"files\": [";
+  for (std::size_t i = 0; i < files.size(); ++i) o << (i ? ", " : "") << "\"" << files[i] << "\"";
+  o << "],\n";
   o << "  \"threads\": " << r.threads << ",\n  \"peak_memory_mib\": " << full(double(usage.ru_maxrss) / 1024.0) << "\n}\n";
 }
 
@@ -366,13 +369,16 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   if (!fs::is_directory(dir)) fail(ErrorKind::BadInput, options.dir + ": cannot create output folder");
   const auto refs = records_in_cell_order(r);
   const auto merged = merged_fractions(r);
-  // The five files are written side by side (largest first), each to its own temporary file.
-  const std::vector<std::pair<const char*, std::function<void(std::ostream&)>>> writers{
-      {"grid.vti", [&](std::ostream& o) { write_grid_vti(r, merged, o); }},
-      {"mesh.ccm", [&](std::ostream& o) { write_ccm(r, refs, o); }},
-      {"surface.vtp", [&](std::ostream& o) { write_surface_vtp(r, o); }},
-      {"cells.txt", [&](std::ostream& o) { write_cells_txt(r, refs, options.precision, o); }},
-      {"summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, o); }}};
+  // The files are written side by side (largest first), each to its own temporary file.
+  std::vector<std::pair<const char*, std::function<void(std::ostream&)>>> writers;
+  if (options.grid_vti) writers.push_back({"grid.vti", [&](std::ostream& o) { write_grid_vti(r, merged, o); }});
+  if (options.mesh_ccm) writers.push_back({"mesh.ccm", [&](std::ostream& o) { write_ccm(r, refs, o); }});
+  if (options.surface_vtp) writers.push_back({"surface.vtp", [&](std::ostream& o) { write_surface_vtp(r, o); }});
+  if (options.cells_txt) writers.push_back({"cells.txt", [&](std::ostream& o) { write_cells_txt(r, refs, options.precision, o); }});
+  std::vector<std::string> names;
+  for (const auto& w : writers) names.push_back(w.first);
+  names.push_back("summary.json");
+  writers.push_back({"summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, names, o); }});
   std::vector<std::unique_ptr<AtomicFile>> files;
   for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name));
   parallel_for(writers.size(), options.threads, [&](std::size_t k) {

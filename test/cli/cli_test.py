@@ -86,7 +86,7 @@ class Cli(unittest.TestCase):
         self.assertIn("mesh", out)
         rc, out, _ = run("mesh", "--help")
         self.assertEqual(rc, 0)
-        for opt in ("--cells", "--dx", "--origin", "--dims", "--output", "--precision", "--threads", "--verify-exact", "--quiet"):
+        for opt in ("--cells", "--dx", "--origin", "--dims", "--output", "--precision", "--format", "--threads", "--verify-exact", "--quiet"):
             self.assertIn(opt, out)
 
     def test_mesh_writes_every_output_consistently(self):
@@ -137,6 +137,17 @@ class Cli(unittest.TestCase):
         self.assertEqual(list(ccm["dims"]), s["grid"]["dims"])
         cut_vf = sum(r[3] for r in ccm["records"] if ccm["types"][r[0]] == 1)
         self.assertAlmostEqual((cut_vf + s["counts"]["inner"]) * cellvol / vol, 1.0, delta=1e-12)
+
+    def test_format_writes_only_the_chosen_files(self):
+        out = os.path.join(self.tmp, "f")
+        rc, _, err = run("mesh", os.path.join(MODELS, "sphere_32.stl"), "--cells", "5000", "--format", "ccm,cells", "-o", out, "-q")
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(sorted(os.listdir(out)), ["cells.txt", "mesh.ccm", "summary.json"])
+        s = json.loads(slurp(os.path.join(out, "summary.json")))
+        self.assertEqual(sorted(s["files"]), ["cells.txt", "mesh.ccm", "summary.json"])
+        rc, _, err = run("mesh", os.path.join(MODELS, "sphere_32.stl"), "--cells", "5000", "--format", "ccm,vtk", "-o", out)
+        self.assertEqual(rc, 1)
+        self.assertIn("unknown name 'vtk'", err)
 
     def test_explicit_grid(self):
         out = os.path.join(self.tmp, "o")
