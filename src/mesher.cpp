@@ -134,6 +134,26 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
   return bodies;
 }
 
+// Topology and self-intersections of every body. After a union, only the bodies it made are
+// checked for self-intersections, near what it changed. On one thread: CGAL's box intersection
+// numbers boxes with a global counter (ID_EXPLICIT), which threads race on and which later
+// corefinements use to break ties, so running these side by side changed the union's output.
+std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, const WarningSink& warn,
+                                                 const geometry::UnionReport* unions) {
+  std::vector<geometry::BodyCheck> checks;
+  std::size_t group = 0;  // the union bodies come in the order of their groups
+  for (Body& b : bodies) {
+    checks.push_back(geometry::check_topology(b, warn));
+    if (!unions) {
+      geometry::check_self_intersections(b);
+    } else if (b.source.starts_with("union of")) {
+      const auto changed = geometry::changed_triangles(b.mesh, unions->groups[group++].input_triangles);
+      geometry::check_self_intersections(b, &changed);
+    }
+  }
+  return checks;
+}
+
 MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, const Reporter& reporter) {
   MeshResult r;
   const int threads = r.threads = resolve_threads(settings.threads);
@@ -141,20 +161,15 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   StageClock clock(r, reporter);
   r.bodies = std::move(bodies);
   clock.run("validate", [&] {
-    for (auto& b : r.bodies) r.checks.push_back(geometry::check_topology(b, reporter.warning));
-    for (const auto& b : r.bodies) geometry::check_self_intersections(b);
+    r.checks = validate_bodies(r.bodies, reporter.warning, nullptr);
     return 0;
   });
   if (settings.union_bodies && r.bodies.size() > 1) {
     clock.run("union", [&] {
       r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning);
-      if (!r.unions.groups.empty()) {
-        // The rounded union is checked like an input: rounding must not have broken it.
-        r.checks.clear();
-        for (auto& b : r.bodies) r.checks.push_back(geometry::check_topology(b, reporter.warning));
-        for (const auto& b : r.bodies)
-          if (b.source.starts_with("union of")) geometry::check_self_intersections(b);
-      }
+      // The rounded union is checked like an input (rounding must not have broken it), its
+      // self-intersections only near the triangles the union cut.
+      if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions);
       return 0;
     });
   }

@@ -24,14 +24,19 @@ double surface_area(const TriangleMesh& mesh);
 BodyCheck check_topology(Body& body, const WarningSink& warn);
 
 // Self-intersections (CGAL): throws Error(Geometry) naming the first two intersecting facets.
-void check_self_intersections(const Body& body);
+// With `changed` (a flag per triangle), only pairs with a changed triangle can intersect: the
+// union's rounded result is checked where corefinement cut it, not all over again.
+void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr);
 
 struct UnionReport {
   struct Group {
     std::string bodies;  // ids joined by '+'
     std::string method;  // corefinement or nef
     std::size_t triangles;
-    double exact_volume;  // of the exact (unrounded) union, rounded once
+    double exact_volume;  // of the exact (unrounded) union (interval bounds, width ~1e-16)
+    // The input triangles (corners sorted), sorted: a triangle of the union found here was not
+    // cut by the union.
+    std::vector<std::array<Vec3, 3>> input_triangles;
   };
   std::vector<Group> groups;  // one per set of bodies that were unioned
 };
@@ -39,5 +44,8 @@ struct UnionReport {
 // Replaces every set of bodies whose surfaces or volumes meet by their exact union (CGAL,
 // rounded to doubles afterwards), keeping the lowest body id; disjoint bodies stay as they are.
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn);
+
+// Per triangle of `mesh`: 1 where it is not one of `sorted_inputs` (see UnionReport::Group).
+std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs);
 
 }  // namespace cutcell::geometry

@@ -17,6 +17,12 @@ namespace cutcell::cli {
 namespace po = boost::program_options;
 namespace {
 
+std::string fmt_e(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2e", v);
+  return b;
+}
+
 int parse_axis(const std::string& s) {
   if (s == "x") return 0;
   if (s == "y") return 1;
@@ -83,6 +89,7 @@ int asm_command(const std::vector<std::string>& args) {
       "node values: 'cells' (mean of the part cells around a node, as the paper) or 'volume' (weighted by open volume)")(
       "format", po::value<std::string>()->default_value("vtp"), "comma-separated: vtp, ply, stl")(
       "threads", po::value<std::string>()->default_value("0"), "worker threads, 0 = all cores; the output is the same for any count")(
+      "check-containment", "also measure how far output points lie outside the part (a nearest body face search per point)")(
       "quiet,q", "no per-step lines");
   auto vm = parse(args, o, "files");
   if (vm.count("help")) {
@@ -92,6 +99,7 @@ int asm_command(const std::vector<std::string>& args) {
   const auto files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>{};
   if (files.size() < 2) fail(ErrorKind::Usage, "give MESH.ccm and at least one fill field (try `cutcell asm --help`)");
   post::AsmOptions options;
+  options.check_containment = vm.count("check-containment") > 0;
   options.iso = parse_number("iso", vm["iso"].as<std::string>());
   if (!(options.iso > 0 && options.iso < 1)) fail(ErrorKind::Usage, "--iso must be between 0 and 1");
   const double threads = parse_number("threads", vm["threads"].as<std::string>());
@@ -123,8 +131,9 @@ int asm_command(const std::vector<std::string>& args) {
     if (formats.count("ply")) post::write_asm_ply(dir + "/" + name + ".ply", surface);
     if (formats.count("stl")) post::write_asm_stl(dir + "/" + name + ".stl", surface);
     if (!vm.count("quiet"))
-      std::fprintf(stderr, "cutcell: step %zu: %zu polygons, enclosed volume %.9g, %zu open edges, max outside %.2e cells, %.2f ms\n", k + 1,
-                   surface.polygons.size(), surface.enclosed_volume, surface.open_edges, surface.max_outside, 1e3 * surface.seconds);
+      std::fprintf(stderr, "cutcell: step %zu: %zu polygons, enclosed volume %.9g, %zu open edges%s, %.2f ms\n", k + 1,
+                   surface.polygons.size(), surface.enclosed_volume, surface.open_edges,
+                   options.check_containment ? (", max outside " + fmt_e(surface.max_outside) + " cells").c_str() : "", 1e3 * surface.seconds);
   }
   post::write_pvd(dir + "/asm.pvd", names);
   std::fprintf(stderr, "cutcell: %zu step(s), %.2f ms per step -> %s/asm.pvd\n", fills.size(), 1e3 * total / double(fills.size()), dir.c_str());

@@ -6,6 +6,7 @@
 #include <gmpxx.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -49,18 +50,63 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   return x;
 }
 
+// Six times the signed volume of a set of facets, exactly: every coordinate is an integer multiple
+// of 2^e_min (its mantissa shifted), so the triple products are integer sums, with no rational
+// normalisation (gcd) in the loop. Thin parts make a floating-point sum cancel badly, and this
+// value is what the volume check compares against and whose sign says how a shell is oriented.
+class ExactVolume {
+ public:
+  explicit ExactVolume(const TriangleMesh& m) : m_(m) {
+    int lowest = std::numeric_limits<int>::max();
+    for (const auto& v : m.vertices)
+      for (double x : v)
+        if (x != 0) lowest = std::min(lowest, std::ilogb(x) - 52);
+    exponent_ = lowest == std::numeric_limits<int>::max() ? 0 : lowest;
+    scaled_.resize(m.vertices.size());
+    for (std::size_t i = 0; i < m.vertices.size(); ++i)
+      for (int a = 0; a < 3; ++a) scaled_[i][a] = integer(m.vertices[i][a]);
+  }
+  mpz_class six_volume(const std::vector<std::uint32_t>& facets) const {
+    mpz_class sum = 0, t1, t2;
+    for (auto t : facets) {
+      const auto &a = scaled_[m_.triangles[t][0]], &b = scaled_[m_.triangles[t][1]], &c = scaled_[m_.triangles[t][2]];
+      t1 = b[1] * c[2] - b[2] * c[1];
+      sum += a[0] * t1;
+      t2 = b[2] * c[0] - b[0] * c[2];
+      sum += a[1] * t2;
+      t1 = b[0] * c[1] - b[1] * c[0];
+      sum += a[2] * t1;
+    }
+    return sum;
+  }
+  // The value of an integer sum of triple products, rounded once.
+  double to_double(const mpz_class& six_v) const {
+    long e = 0;
+    const double d = mpz_get_d_2exp(&e, six_v.get_mpz_t());
+    return std::ldexp(d, int(e) + 3 * exponent_) / 6;
+  }
+
+ private:
+  mpz_class integer(double x) const {
+    // x = mantissa * 2^(ilogb - 52) with an integral 53-bit mantissa, then shifted up to 2^exponent_.
+    if (x == 0) return 0;
+    const int e = std::ilogb(x) - 52;
+    mpz_class z(std::ldexp(x, -e));  // exact: an integer below 2^53
+    mpz_mul_2exp(z.get_mpz_t(), z.get_mpz_t(), mp_bitcnt_t(e - exponent_));
+    return z;
+  }
+  const TriangleMesh& m_;
+  int exponent_ = 0;
+  std::vector<std::array<mpz_class, 3>> scaled_;
+};
+
 }  // namespace
 
 double enclosed_volume(const TriangleMesh& m) {
-  // Exact (rational) sum, rounded once: thin parts make the floating-point sum cancel badly, and
-  // this value is what the volume check compares against.
-  mpq_class six_v = 0;
-  for (const auto& t : m.triangles) {
-    const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
-    const mpq_class ax(a[0]), ay(a[1]), az(a[2]), bx(b[0]), by(b[1]), bz(b[2]), cx(c[0]), cy(c[1]), cz(c[2]);
-    six_v += ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx);
-  }
-  return mpq_class(six_v / 6).get_d();
+  const ExactVolume exact(m);
+  std::vector<std::uint32_t> all(m.triangles.size());
+  std::iota(all.begin(), all.end(), 0u);
+  return exact.to_double(exact.six_volume(all));
 }
 
 double surface_area(const TriangleMesh& m) {
@@ -132,37 +178,27 @@ int winding_number(const TriangleMesh& m, const std::vector<std::uint32_t>& face
   return int(std::lround(omega / (4 * std::numbers::pi)));
 }
 
-mpq_class six_volume(const TriangleMesh& m, const std::vector<std::uint32_t>& facets) {
-  mpq_class v = 0;
-  for (auto t : facets) {
-    const Vec3 &a = m.vertices[m.triangles[t][0]], &b = m.vertices[m.triangles[t][1]], &c = m.vertices[m.triangles[t][2]];
-    const mpq_class ax(a[0]), ay(a[1]), az(a[2]), bx(b[0]), by(b[1]), bz(b[2]), cx(c[0]), cy(c[1]), cz(c[2]);
-    v += ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx);
-  }
-  return v;
-}
-
 // Orientation of each shell from its nesting: a shell inside an even number of others bounds
 // material (outward), one inside an odd number a cavity (inward). A body whose every shell is the
 // other way round is flipped as a whole; an inward shell that no other shell holds is flipped on
 // its own (it can only be an inverted part). Other mismatches, such as a shell nested with the same
 // orientation, are ambiguous (a cavity or an overlapping part?) and the classification refuses them.
 // Returns six times the enclosed volume after the flips (exact).
-mpq_class orient_shells(TriangleMesh& m, const std::vector<std::uint32_t>& shell_of, const std::string& where,
+mpz_class orient_shells(const ExactVolume& exact, TriangleMesh& m, const std::vector<std::uint32_t>& shell_of, const std::string& where,
                         const WarningSink& warn, BodyCheck& check) {
   std::map<std::uint32_t, std::vector<std::uint32_t>> shells;
   for (std::uint32_t t = 0; t < shell_of.size(); ++t) shells[shell_of[t]].push_back(t);
   check.shells = shells.size();
   std::vector<const std::vector<std::uint32_t>*> facets;
   std::vector<int> sign;
-  std::vector<mpq_class> volume;
+  std::vector<mpz_class> volume;
   for (const auto& [root, f] : shells) {
     facets.push_back(&f);
-    volume.push_back(six_volume(m, f));
+    volume.push_back(exact.six_volume(f));
     sign.push_back(sgn(volume.back()));
   }
   auto total = [&] {
-    mpq_class v = 0;
+    mpz_class v = 0;
     for (const auto& x : volume) v += x;
     return v;
   };
@@ -293,7 +329,8 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
   BodyCheck check;
   std::vector<std::uint32_t> shell_of(m.triangles.size());
   for (std::uint32_t t = 0; t < parent.size(); ++t) shell_of[t] = find_root(parent, t);
-  check.volume = mpq_class(orient_shells(m, shell_of, where, warn, check) / 6).get_d();
+  const ExactVolume exact(m);
+  check.volume = exact.to_double(orient_shells(exact, m, shell_of, where, warn, check));
   check.area = surface_area(m);
   if (!(check.volume > 0))
     fail(ErrorKind::BadInput, where + ": the closed surface encloses zero volume");

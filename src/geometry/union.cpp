@@ -15,6 +15,7 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
 
+#include <algorithm>
 #include <map>
 #include <numeric>
 
@@ -68,21 +69,72 @@ ExactMesh union_by_nef(const std::vector<const Body*>& group) {
   return out;
 }
 
+// Unions pairwise, as a balanced tree: the largest body (the part) takes part in log2(n)
+// corefinements instead of n - 1 (2.3 s -> 1.1 s on the casting set). On one thread, like every
+// CGAL call here (see validate_bodies in mesher.cpp).
 ExactMesh union_group(const std::vector<const Body*>& group, std::string& method) {
-  ExactMesh acc = to_exact(group.front()->mesh);
   try {
-    for (std::size_t i = 1; i < group.size(); ++i) {
-      ExactMesh next = to_exact(group[i]->mesh), out;
-      if (!PMP::corefine_and_compute_union(acc, next, out)) throw std::runtime_error("non-manifold result");
-      acc = std::move(out);
+    std::vector<ExactMesh> level;
+    for (const Body* b : group) level.push_back(to_exact(b->mesh));
+    while (level.size() > 1) {
+      std::vector<ExactMesh> next((level.size() + 1) / 2);
+      for (std::size_t k = 0; k < next.size(); ++k) {
+        if (2 * k + 1 == level.size()) {
+          next[k] = std::move(level[2 * k]);
+          continue;
+        }
+        if (!PMP::corefine_and_compute_union(level[2 * k], level[2 * k + 1], next[k])) throw std::runtime_error("non-manifold result");
+      }
+      level = std::move(next);
     }
     method = "corefinement";
-    return acc;
+    return std::move(level.front());
   } catch (const std::exception&) {
     // Contacts along edges or vertices give non-manifold results that corefinement refuses.
     method = "nef";
     return union_by_nef(group);
   }
+}
+
+// The union's volume from interval bounds of its exact points: rigorous to about 1e-16 and
+// without evaluating the exact numbers (CGAL's exact volume took longer than the union).
+double interval_volume(const ExactMesh& sm) {
+  using I = CGAL::Interval_nt<false>;
+  typename I::Protector protect;
+  I six = 0;
+  for (auto f : sm.faces()) {
+    std::array<std::array<I, 3>, 3> p;
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
+      const auto q = CGAL::approx(sm.point(v));
+      p[k++] = {q.x(), q.y(), q.z()};
+    }
+    six += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) + p[0][1] * (p[1][2] * p[2][0] - p[1][0] * p[2][2]) +
+           p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+  }
+  return (six.inf() + six.sup()) / 12;
+}
+
+std::array<Vec3, 3> sorted_corners(const TriangleMesh& m, const Tri& t) {
+  std::array<Vec3, 3> c{m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]};
+  std::sort(c.begin(), c.end());
+  return c;
+}
+
+struct Bounds {
+  Vec3 lo, hi;
+  bool meets(const Bounds& o) const {
+    for (int a = 0; a < 3; ++a)
+      if (hi[a] < o.lo[a] || o.hi[a] < lo[a]) return false;
+    return true;
+  }
+};
+
+Bounds bounds_of(const TriangleMesh& m) {
+  Bounds b{m.vertices.front(), m.vertices.front()};
+  for (const auto& v : m.vertices)
+    for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], v[a]), b.hi[a] = std::max(b.hi[a], v[a]);
+  return b;
 }
 
 std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
@@ -92,18 +144,36 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
 
 }  // namespace
 
+std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs) {
+  std::vector<std::uint8_t> changed(mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    changed[t] = !std::binary_search(sorted_inputs.begin(), sorted_inputs.end(), sorted_corners(mesh, mesh.triangles[t]));
+  return changed;
+}
+
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn) {
   UnionReport report;
   if (bodies.size() < 2) return report;
-  std::vector<detail::SurfaceMesh> meshes;
-  for (const auto& b : bodies) meshes.push_back(detail::to_surface_mesh(b.mesh));
+  std::vector<detail::SurfaceMesh> meshes(bodies.size());
+  std::vector<Bounds> bounds(bodies.size());
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    meshes[i] = detail::to_surface_mesh(bodies[i].mesh);
+    bounds[i] = bounds_of(bodies[i].mesh);
+  }
+  // Only bodies whose boxes meet can meet. One pair after the other (see validate_bodies in
+  // mesher.cpp: CGAL's box numbering is not thread-safe).
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+  for (std::uint32_t i = 0; i < bodies.size(); ++i)
+    for (std::uint32_t j = i + 1; j < bodies.size(); ++j)
+      if (bounds[i].meets(bounds[j])) pairs.push_back({i, j});
+  std::vector<std::uint8_t> meet(pairs.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k)
+    meet[k] = PMP::do_intersect(meshes[pairs[k].first], meshes[pairs[k].second], CGAL::parameters::do_overlap_test_of_bounded_sides(true),
+                                CGAL::parameters::do_overlap_test_of_bounded_sides(true));
   std::vector<std::uint32_t> parent(bodies.size());
   std::iota(parent.begin(), parent.end(), 0u);
-  for (std::size_t i = 0; i < bodies.size(); ++i)
-    for (std::size_t j = i + 1; j < bodies.size(); ++j)
-      if (PMP::do_intersect(meshes[i], meshes[j], CGAL::parameters::do_overlap_test_of_bounded_sides(true),
-                            CGAL::parameters::do_overlap_test_of_bounded_sides(true)))
-        parent[find_root(parent, std::uint32_t(i))] = find_root(parent, std::uint32_t(j));
+  for (std::size_t k = 0; k < pairs.size(); ++k)
+    if (meet[k]) parent[find_root(parent, pairs[k].first)] = find_root(parent, pairs[k].second);
   std::vector<Body> out;
   for (std::uint32_t root = 0; root < bodies.size(); ++root) {
     std::vector<const Body*> group;
@@ -123,7 +193,11 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     for (const Body* b : group) u.source += " " + b->source, ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
     u.mesh = to_rounded(exact);
     if (u.mesh.triangles.empty()) fail(ErrorKind::Geometry, u.source + ": the union is empty");
-    report.groups.push_back({ids, method, u.mesh.triangles.size(), CGAL::to_double(PMP::volume(exact))});
+    UnionReport::Group g{ids, method, u.mesh.triangles.size(), interval_volume(exact), {}};
+    for (const Body* b : group)
+      for (const auto& t : b->mesh.triangles) g.input_triangles.push_back(sorted_corners(b->mesh, t));
+    std::sort(g.input_triangles.begin(), g.input_triangles.end());
+    report.groups.push_back(std::move(g));
     if (warn) warn("bodies " + ids + " intersect: meshed as their union (" + method + "), body id " + std::to_string(u.id));
     out.push_back(std::move(u));
   }

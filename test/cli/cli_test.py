@@ -3,6 +3,7 @@
 
 usage: cli_test.py CUTCELL_BINARY SOURCE_DIR
 """
+import glob
 import json
 import os
 import re
@@ -148,6 +149,19 @@ class Cli(unittest.TestCase):
         rc, _, err = run("mesh", os.path.join(MODELS, "sphere_32.stl"), "--cells", "5000", "--format", "ccm,vtk", "-o", out)
         self.assertEqual(rc, 1)
         self.assertIn("unknown name 'vtk'", err)
+
+    def test_union_runs_are_identical_for_any_thread_count(self):
+        # A process-level check: CGAL's corefinement breaks ties by heap addresses, so the union's
+        # triangulation is only reproducible from the same start (a fresh run), which the mesher
+        # keeps by doing all CGAL work on one thread before anything runs side by side.
+        bodies = sorted(glob.glob(os.path.join(MODELS, "casting", "*.stl")))
+        outputs = []
+        for threads in ("1", "2"):
+            out = os.path.join(self.tmp, "t" + threads)
+            rc, _, err = run("mesh", *bodies, "--cells", "20000", "--threads", threads, "--format", "ccm", "-o", out, "-q")
+            self.assertEqual(rc, 0, err)
+            outputs.append(open(os.path.join(out, "mesh.ccm"), "rb").read())
+        self.assertEqual(outputs[0], outputs[1])
 
     def test_explicit_grid(self):
         out = os.path.join(self.tmp, "o")
