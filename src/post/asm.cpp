@@ -185,9 +185,12 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
     out.polygons.push_back({part, std::uint32_t(out.points.size()), std::uint32_t(p.size())});
     out.points.insert(out.points.end(), p.begin(), p.end());
   };
+  // Buffers reused from cell to cell: allocation was a large part of a step's time.
   Poly tmp, tmp2;
   std::vector<Poly> faces;
-  std::vector<Plane> face_planes;
+  std::vector<Plane> face_planes, free_planes;
+  std::vector<double> face_distance;
+  CellSurface cs;
   for (CellId c = CellId(bounds[chunk]); c < CellId(bounds[chunk + 1]); ++c) {
     if (open_[c] <= 0) continue;
     const auto idx = g.cell_index(c);
@@ -205,7 +208,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       return Vec3{g.plane[0][idx[0] + (corner & 1)], g.plane[1][idx[1] + (corner >> 1 & 1)], g.plane[2][idx[2] + (corner >> 2 & 1)]};
     };
     // (node field) -> (free-surface triangles of this cell), marching tetrahedra
-    CellSurface cs;
+    std::size_t free_count = 0;
     if (fluid > 0 && fluid < 8) {
       for (const auto& tet : kTets) {
         int in[4], nin = 0, outv[4], nout = 0;
@@ -226,7 +229,8 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
           const double orient = dot(cross(b - a, d - a), toward_gas);
           if (orient == 0) return;  // zero area (iso value exactly at nodes): nothing to draw
           if (orient < 0) std::swap(b, d);
-          cs.free.push_back({a, b, d});
+          if (free_count == cs.free.size()) cs.free.emplace_back();
+          cs.free[free_count++].assign({a, b, d});
         };
         if (nin == 1) add(edge(in[0], outv[0]), edge(in[0], outv[1]), edge(in[0], outv[2]));
         else if (nout == 1) add(edge(outv[0], in[0]), edge(outv[0], in[1]), edge(outv[0], in[2]));
@@ -239,7 +243,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
     }
     if (fi < 0) {
       // A plain voxel: its free surface as it is.
-      for (const auto& t : cs.free) emit(t, SurfacePart::FreeSurface);
+      for (std::size_t t = 0; t < free_count; ++t) emit(cs.free[t], SurfacePart::FreeSurface);
       continue;
     }
     const auto& cf = cell_faces_[fi];
@@ -255,7 +259,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       }
       return v >= iso;
     };
-    if (cs.free.empty()) {
+    if (free_count == 0) {
       // No free surface in the cell: its body faces are wet or dry whole.
       for (std::uint32_t f = 0; f < cf.count; ++f) {
         if (!fluid_at(face_centroid_[cf.first + f])) continue;
@@ -266,24 +270,26 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       }
       continue;
     }
-    faces.clear();
+    if (faces.size() < cf.count) faces.resize(cf.count);
     face_planes.clear();
     for (std::uint32_t f = 0; f < cf.count; ++f) {
       const auto& face = mesh_.faces[faces_[cf.first + f]];
-      faces.emplace_back(mesh_.points.begin() + std::ptrdiff_t(face.first_point),
-                         mesh_.points.begin() + std::ptrdiff_t(face.first_point + face.point_count));
-      face_planes.push_back({face.vector_area, dot(face.vector_area, faces.back()[0])});
+      faces[f].assign(mesh_.points.begin() + std::ptrdiff_t(face.first_point),
+                      mesh_.points.begin() + std::ptrdiff_t(face.first_point + face.point_count));
+      face_planes.push_back({face.vector_area, dot(face.vector_area, faces[f][0])});
     }
+    const std::size_t face_count = cf.count;
     // Inside test by the nearest body face; where the nearest point is an edge shared by faces
     // (near-ties), the face the point is farthest from in plane distance decides, as a
     // pseudo-normal would.
     auto nearest = [&](const Vec3& p, double& dist) {
-      std::vector<double> d(faces.size());
+      auto& d = face_distance;
+      d.resize(face_count);
       dist = INFINITY;
-      for (std::size_t f = 0; f < faces.size(); ++f) dist = std::min(dist, d[f] = distance_to_polygon(p, faces[f], face_planes[f]));
+      for (std::size_t f = 0; f < face_count; ++f) dist = std::min(dist, d[f] = distance_to_polygon(p, faces[f], face_planes[f]));
       std::size_t best = 0;
       double best_plane = -1;
-      for (std::size_t f = 0; f < faces.size(); ++f)
+      for (std::size_t f = 0; f < face_count; ++f)
         if (d[f] <= dist * (1 + 1e-9) + 1e-300) {
           const double pd = std::abs(face_planes[f].at(p)) / norm(face_planes[f].n);
           if (pd > best_plane) best_plane = pd, best = f;
@@ -295,12 +301,12 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       return face_planes[nearest(p, dist)].at(p) <= 0;
     };
     // (free surface, body faces) -> free surface on the solid side (paper fig. 9)
-    std::vector<Plane> free_planes;
-    for (const auto& t : cs.free) {
+    free_planes.clear();
+    for (std::size_t k = 0; k < free_count; ++k) {
+      const Poly& t = cs.free[k];
       tmp = t;
-      const Plane tp = plane_of(t);
-      free_planes.push_back(tp);
-      for (std::size_t f = 0; f < faces.size() && !tmp.empty(); ++f)
+      free_planes.push_back(plane_of(t));
+      for (std::size_t f = 0; f < face_count && !tmp.empty(); ++f)
         if (polygons_intersect(tmp, plane_of(tmp), faces[f], face_planes[f])) {
           clip(tmp, face_planes[f], tmp2);
           tmp.swap(tmp2);
@@ -315,9 +321,9 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       emit(tmp, SurfacePart::FreeSurface);
     }
     // (body faces, free surface) -> wetted wall on the fluid side
-    for (std::size_t f = 0; f < faces.size(); ++f) {
+    for (std::size_t f = 0; f < face_count; ++f) {
       tmp = faces[f];
-      for (std::size_t m = 0; m < cs.free.size() && !tmp.empty(); ++m)
+      for (std::size_t m = 0; m < free_count && !tmp.empty(); ++m)
         if (polygons_intersect(tmp, plane_of(tmp), cs.free[m], free_planes[m])) {
           clip(tmp, free_planes[m], tmp2);
           tmp.swap(tmp2);

@@ -45,6 +45,25 @@ class BadInputs(unittest.TestCase):
                 self.assertIn(name, p.stderr)
                 self.assertEqual(os.listdir(out), [])
 
+    def test_paths_that_are_not_models(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            folder = os.path.join(tmp, "looks_like.stl")
+            os.mkdir(folder)
+            plain = os.path.join(tmp, "model")
+            with open(plain, "w") as f:
+                f.write("solid x\nendsolid x\n")
+            cases = [(folder, "is a folder"), (plain, "no file extension"), (os.path.join(DATA, "bad", "expected.txt"), "unknown model format '.txt'"),
+                     (os.path.join(tmp, "missing.stl"), "cannot open file")]
+            for path, text in cases:
+                with self.subTest(path), tempfile.TemporaryDirectory() as out:
+                    p = run(path, out)
+                    self.assertEqual(p.returncode, 2, p.stderr)
+                    errors = [l for l in p.stderr.splitlines() if "error" in l]
+                    self.assertEqual(len(errors), 1, p.stderr)
+                    self.assertIn(path, errors[0])
+                    self.assertIn(text, errors[0])
+                    self.assertEqual(os.listdir(out), [])
+
     def test_odd_but_valid_files(self):
         volumes = {"ascii_two_solids.stl": 2.0, "shells_touching_at_a_vertex.stl": 2.0,
                    "one_shell_inverted.stl": 2.0, "hollow_box_all_inverted.stl": 0.875}
