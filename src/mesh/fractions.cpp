@@ -74,6 +74,12 @@ class CellBuilder {
     bounds.push_back(candidates.size());
     std::vector<ClipChunk> clipped(bounds.size() - 1);
     parallel_for(clipped.size(), threads, [&](std::size_t c) {
+      // Reserved from the candidates (pages are only touched when used): growing these vectors
+      // copied them and made the threads wait on the kernel's page faults.
+      const std::size_t n = bounds[c + 1] - bounds[c];
+      clipped[c].pieces.reserve(n);
+      clipped[c].points.reserve(8 * n);
+      clipped[c].lows.reserve(n);
       ClippedPolygon poly, scratch;
       for (std::size_t b = bounds[c]; b < bounds[c + 1];) {
         std::size_t e = b;
@@ -82,21 +88,39 @@ class CellBuilder {
         b = e;
       }
     });
-    std::size_t n_points = 0, n_pieces = 0;
-    for (const auto& chunk : clipped) n_points += chunk.points.size(), n_pieces += chunk.pieces.size();
-    out.points.reserve(n_points);
-    pieces_.reserve(n_pieces);
+    // The chunks' outputs are concatenated in chunk order, side by side: copied one after the
+    // other, these arrays took a fifth of the stage on two threads.
+    std::vector<std::size_t> point_at{0}, piece_at{0}, low_at{0};
     std::vector<Piece> moved;  // walls handed to the lower cell: few, and out of cell order
-    for (auto& chunk : clipped) {
-      const std::uint64_t offset = out.points.size();
-      out.points.insert(out.points.end(), chunk.points.begin(), chunk.points.end());
-      for (auto& p : chunk.pieces) {
-        p.face.first_point += offset;
-        (p.moved ? moved : pieces_).push_back(p);
+    for (const auto& chunk : clipped) {
+      std::size_t kept = 0;
+      for (auto p : chunk.pieces) {
+        if (!p.moved) {
+          ++kept;
+          continue;
+        }
+        p.face.first_point += point_at.back();
+        moved.push_back(p);
       }
-      lows_.insert(lows_.end(), chunk.lows.begin(), chunk.lows.end());
-      chunk = ClipChunk{};
+      point_at.push_back(point_at.back() + chunk.points.size());
+      piece_at.push_back(piece_at.back() + kept);
+      low_at.push_back(low_at.back() + chunk.lows.size());
     }
+    out.points.resize(point_at.back());
+    pieces_.resize(piece_at.back());
+    lows_.resize(low_at.back());
+    parallel_for(clipped.size(), threads, [&](std::size_t c) {
+      auto& chunk = clipped[c];
+      std::copy(chunk.points.begin(), chunk.points.end(), out.points.begin() + std::ptrdiff_t(point_at[c]));
+      std::size_t k = piece_at[c];
+      for (auto p : chunk.pieces)
+        if (!p.moved) {
+          p.face.first_point += point_at[c];
+          pieces_[k++] = p;
+        }
+      std::copy(chunk.lows.begin(), chunk.lows.end(), lows_.begin() + std::ptrdiff_t(low_at[c]));
+      chunk = ClipChunk{};
+    });
     if (!moved.empty()) {
       std::stable_sort(moved.begin(), moved.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
       std::vector<Piece> all;
@@ -121,14 +145,23 @@ class CellBuilder {
     parallel_for(finished.size(), threads, [&](std::size_t c) {
       for (std::size_t s = span_bounds[c]; s < span_bounds[c + 1]; ++s) finish_cell(spans[s], finished[c]);
     });
-    for (auto& chunk : finished) {
-      const std::uint64_t offset = out.faces.size();
-      out.faces.insert(out.faces.end(), chunk.faces.begin(), chunk.faces.end());
-      for (auto& cell : chunk.cells) {
-        cell.first_face += offset;
-        out.cells.push_back(cell);
-      }
+    std::vector<std::size_t> face_at{0}, cell_at{0};
+    for (const auto& chunk : finished) {
+      face_at.push_back(face_at.back() + chunk.faces.size());
+      cell_at.push_back(cell_at.back() + chunk.cells.size());
     }
+    out.faces.resize(face_at.back());
+    out.cells.resize(cell_at.back());
+    parallel_for(finished.size(), threads, [&](std::size_t c) {
+      auto& chunk = finished[c];
+      std::copy(chunk.faces.begin(), chunk.faces.end(), out.faces.begin() + std::ptrdiff_t(face_at[c]));
+      for (std::size_t k = 0; k < chunk.cells.size(); ++k) {
+        auto cell = chunk.cells[k];
+        cell.first_face += face_at[c];
+        out.cells[cell_at[c] + k] = cell;
+      }
+      chunk = FinishChunk{};
+    });
     return out;
   }
 
