@@ -284,6 +284,56 @@ class Post(unittest.TestCase):
         rc, _, err = run("fill", os.path.join(mesh, "mesh.ccm"), "-o", os.path.join(self.tmp, "f"))
         self.assertEqual(rc, 1, err)
 
+    def test_vti_fill_fields_in_every_uncompressed_form(self):
+        """A solver's .vti as VTK and ParaView write it: ascii, inline base64, appended raw or base64,
+        UInt32 or UInt64 block headers, header and data encoded apart or together."""
+        import base64
+        mesh = os.path.join(self.tmp, "mesh")
+        rc, _, err = run("mesh", os.path.join(MODELS, "sphere_8.stl"), "--cells", "4000", "-o", mesh, "-q")
+        self.assertEqual(rc, 0, err)
+        ccm = os.path.join(mesh, "mesh.ccm")
+        rc, _, err = run("fill", ccm, "--level", "0.1", "-o", os.path.join(self.tmp, "f"))
+        self.assertEqual(rc, 0, err)
+        raw = slurp(os.path.join(self.tmp, "f", "fill_0001.raw"), "rb")
+        n = len(raw) // 4
+        dims = read_ccm(ccm)["dims"]
+
+        def vti(array, appended=b"", header="UInt32", extra=""):
+            return (f'<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" header_type="{header}"{extra}>\n'
+                    f'<ImageData WholeExtent="0 {dims[0]} 0 {dims[1]} 0 {dims[2]}" Origin="0 0 0" Spacing="1 1 1">\n'
+                    f'<Piece Extent="0 {dims[0]} 0 {dims[1]} 0 {dims[2]}"><CellData>\n'
+                    '<DataArray type="Float32" Name="other" format="ascii">0</DataArray>\n'
+                    f'{array}\n</CellData></Piece></ImageData>\n').encode() + appended + b"\n</VTKFile>\n"
+
+        h4, h8 = struct.pack("<I", len(raw)), struct.pack("<Q", len(raw))
+        values = " ".join("%.9g" % v for v in struct.unpack("<%df" % n, raw))
+        forms = {
+            "ascii": vti(f'<DataArray type="Float32" Name="fill" format="ascii">{values}</DataArray>'),
+            "binary_apart": vti('<DataArray type="Float32" Name="fill" format="binary">' +
+                                (base64.b64encode(h4) + base64.b64encode(raw)).decode() + "</DataArray>"),
+            "binary_together": vti('<DataArray type="Float32" Name="fill" format="binary">' + base64.b64encode(h8 + raw).decode() +
+                                   "</DataArray>", header="UInt64"),
+            "appended_raw": vti('<DataArray type="Float32" Name="fill" format="appended" offset="0"/>',
+                                b'<AppendedData encoding="raw">_' + h4 + raw + b"</AppendedData>"),
+            "appended_base64": vti('<DataArray type="Float32" Name="fill" format="appended" offset="0"/>',
+                                   b'<AppendedData encoding="base64">_' + base64.b64encode(h8) + base64.b64encode(raw) +
+                                   b"</AppendedData>", header="UInt64"),
+        }
+        volumes = {}
+        for name, content in [("raw", None)] + list(forms.items()):
+            path = os.path.join(self.tmp, "f", "fill_0001.raw") if content is None else os.path.join(self.tmp, name + ".vti")
+            if content is not None:
+                spit(path, content)
+            rc, _, err = run("asm", ccm, path, "--fill-array", "fill", "-o", os.path.join(self.tmp, "a_" + name))
+            self.assertEqual(rc, 0, (name, err))
+            volumes[name] = re.search(r"enclosed volume (\S+),", err).group(1)
+        self.assertEqual(len(set(volumes.values())), 1, volumes)
+        compressed = os.path.join(self.tmp, "zlib.vti")
+        spit(compressed, forms["appended_raw"].replace(b'header_type="UInt32"', b'header_type="UInt32" compressor="vtkZLibDataCompressor"'))
+        rc, _, err = run("asm", ccm, compressed, "--fill-array", "fill", "-o", os.path.join(self.tmp, "z"))
+        self.assertEqual(rc, 2, err)
+        self.assertIn("save the file without compression", err)
+
 
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0], "-v"])
