@@ -126,10 +126,20 @@ void check_duplicates(const TriangleMesh& m, const std::string& where) {
     sorted.push_back({k, t});
   }
   std::sort(sorted.begin(), sorted.end());
+  auto same_turn = [&](std::uint32_t a, std::uint32_t b) {
+    const Tri &x = m.triangles[a], &y = m.triangles[b];
+    for (int r = 0; r < 3; ++r)
+      if (x[0] == y[r] && x[1] == y[(r + 1) % 3]) return true;
+    return false;
+  };
   for (std::size_t k = 1; k < sorted.size(); ++k)
-    if (sorted[k].first == sorted[k - 1].first)
-      fail(ErrorKind::BadInput, where + ": duplicate facets " + std::to_string(m.facet[sorted[k - 1].second]) + " and " +
-                                    std::to_string(m.facet[sorted[k].second]) + " have the same three corners; remove one");
+    if (sorted[k].first == sorted[k - 1].first) {
+      const std::string pair = std::to_string(m.facet[sorted[k - 1].second]) + " and " + std::to_string(m.facet[sorted[k].second]);
+      if (same_turn(sorted[k - 1].second, sorted[k].second))
+        fail(ErrorKind::BadInput, where + ": duplicate facets " + pair + " have the same three corners; remove one");
+      fail(ErrorKind::BadInput, where + ": facets " + pair + " are the same triangle facing both ways (a sheet of zero thickness "
+                                        "or an internal wall); remove both");
+    }
 }
 // Removes the facets whose corners are exactly collinear (they bound nothing) and returns their
 // facet numbers. Whether the surface is closed without them is decided by the edge check after.

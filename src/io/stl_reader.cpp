@@ -62,6 +62,11 @@ std::vector<TriangleSoup> parse_ascii(const std::string& text, const std::string
   std::vector<TriangleSoup> solids;
   std::size_t facet_number = 0;
   while (!cur.at_end()) {
+    if (cur.only_padding_left()) {
+      // Some exporters pad the file with NUL bytes after the last endsolid.
+      if (warn) warn(source + ": ignored NUL bytes after the last 'endsolid'");
+      break;
+    }
     expect(cur, "solid");
     TriangleSoup soup;
     soup.source = source;

@@ -27,7 +27,20 @@ std::string number_problem(std::string_view t, double& v) {
 
 std::string shown(std::string_view t) {
   if (t.empty()) return "end of file";
-  return "'" + std::string(t.substr(0, 40)) + "'";
+  // Control and non-ASCII bytes are shown as \xNN: a message must not put raw bytes on a terminal.
+  std::string out = "'";
+  for (char c : t.substr(0, 40)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7F) {
+      out += c;
+    } else {
+      static constexpr char hex[] = "0123456789ABCDEF";
+      out += "\\x";
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    }
+  }
+  return out + "'";
 }
 
 bool iequals(std::string_view a, std::string_view b) {
@@ -68,6 +81,10 @@ std::string_view TokenStream::token() {
   const std::size_t b = pos_;
   while (pos_ < text_.size() && !is_space(text_[pos_])) ++pos_;
   return text_.substr(b, pos_ - b);
+}
+
+bool TokenStream::only_padding_left() const {
+  return std::all_of(text_.begin() + std::ptrdiff_t(pos_), text_.end(), [](char c) { return c == '\0' || is_space(c); });
 }
 
 std::string TokenStream::rest_of_line() {

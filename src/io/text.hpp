@@ -27,6 +27,8 @@ class TokenStream {
   std::string position() const;  // "file:line"
   std::size_t line() const { return line_; }
   std::uint64_t bytes_left() const { return text_.size() - pos_; }
+  // Whether all that is left are NUL bytes and white space.
+  bool only_padding_left() const;
 
  private:
   void skip_space();

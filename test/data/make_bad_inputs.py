@@ -76,7 +76,7 @@ BAD = {
     "comma_decimal.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1,5 1 0", 1).encode(), 2, "expected a number"),
     "missing_coordinate.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1 1", 1).encode(), 2, "expected a number"),
     "four_vertices.stl": (ascii(BOX).replace(" endloop", "  vertex 2 2 2\n endloop", 1).encode(), 2, "more than three vertices"),
-    "truncated_ascii.stl": (ascii(BOX)[:300].encode(), 2, "truncated"),
+    "truncated_ascii.stl": (ascii(BOX)[:300].encode(), 2, "at the end of the file (truncated?)"),
     "garbage_token.stl": (ascii(BOX).replace("outer loop", "outer lop", 1).encode(), 2, "expected 'loop'"),
     "open_box.stl": (binary(BOX[:-1]), 2, "not closed"),
     "non_manifold.stl": (binary(BOX + shifted(BOX, (1, 1, 0))), 2, "non-manifold"),
@@ -88,6 +88,9 @@ BAD = {
     "sliver_t_junction.stl": (binary([t for t in BOX if t != ((0, 0, 1), (1, 1, 1), (0, 1, 1))] +
                                      [((0, 0, 1), (0.5, 0.5, 1), (0, 1, 1)), ((0.5, 0.5, 1), (1, 1, 1), (0, 1, 1)),
                                       ((0, 0, 1), (1, 1, 1), (0.5, 0.5, 1))]), 2, "facet 14 has zero area"),
+    "zero_thickness_sheet.stl": (ascii([((0, 0, 0), (1, 0, 0), (0, 1, 0)), ((0, 0, 0), (0, 1, 0), (1, 0, 0))]).encode(), 2,
+                                 "facets 1 and 2 are the same triangle facing both ways"),
+    "garbage_bytes_after_endsolid.stl": (ascii(BOX).encode() + b"\x01\x02junk", 2, "expected 'solid', found '\\x01\\x02junk'"),
     "collinear_only.stl": (binary([((0, 0, 0), (1, 1, 1), (2, 2, 2)), ((0, 0, 0), (2, 2, 2), (1, 1, 1))]), 2, "every facet has zero area"),
     # OFF, OBJ and PLY: the cases CGAL 5.5's readers get wrong and the fuzzer's kinds of input.
     "off_corner_count_huge.off": (off().replace(b"4 0 3 2 1", b"3333333333333300 0 3 2 1"), 2, "declares 3333333333333300 corners"),
@@ -126,6 +129,7 @@ GOOD = {
     "shells_touching_at_a_vertex.stl": binary(BOX + shifted(BOX, (1, 1, 1))),
     "one_shell_inverted.stl": binary(BOX + [(t[0], t[2], t[1]) for t in shifted(BOX, (3, 0, 0))]),
     "hollow_box_all_inverted.stl": binary([(t[0], t[2], t[1]) for t in BOX] + [tuple(tuple(0.25 + 0.5 * c for c in v) for v in t) for t in BOX]),
+    "nul_padding_after_endsolid.stl": ascii(BOX).encode() + b"\0" * 64,
     "zero_area_pair.stl": binary(BOX + [((2, 0, 0), (3, 0, 0), (4, 0, 0)), ((2, 0, 0), (4, 0, 0), (3, 0, 0))]),
     "cube_quads.off": off(),
     "cube_colour.off": off(header="COFF").replace(b"0 0 0\n", b"0 0 0 255 0 0 255\n"),
