@@ -281,7 +281,10 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     if (uses > 2)
       fail(ErrorKind::BadInput, where + ": non-manifold edge " + describe_edge(m, first.lo, first.hi) + " shared by " +
                                     std::to_string(uses) + " facets (" + facet(first.tri) + ", " + facet(edges[b + 1].tri) +
-                                    ", ...); split the touching solids into separate files");
+                                    ", ...); " +
+                                    (body.source.starts_with("union of")
+                                         ? std::string("the union of these bodies touches itself along this edge: move a body off the contact or merge them in CAD")
+                                         : std::string("split the touching solids into separate files")));
     const bool same = first.forward == edges[b + 1].forward;
     links[first.tri].push_back({edges[b + 1].tri, same});
     links[edges[b + 1].tri].push_back({first.tri, same});

@@ -121,6 +121,23 @@ std::array<Vec3, 3> sorted_corners(const TriangleMesh& m, const Tri& t) {
   return c;
 }
 
+// Whether every edge has exactly two triangles (the union of bodies that touch along an edge has
+// four there).
+bool edges_used_twice(const TriangleMesh& m) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  edges.reserve(3 * m.triangles.size());
+  for (const auto& t : m.triangles)
+    for (int c = 0; c < 3; ++c) edges.push_back(std::minmax(t[c], t[(c + 1) % 3]));
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t b = 0; b < edges.size();) {
+    std::size_t e = b;
+    while (e < edges.size() && edges[e] == edges[b]) ++e;
+    if (e - b != 2) return false;
+    b = e;
+  }
+  return true;
+}
+
 struct Bounds {
   Vec3 lo, hi;
   bool meets(const Bounds& o) const {
@@ -186,14 +203,27 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     }
     std::string method;
     const ExactMesh exact = union_group(group, method);
+    const double union_volume = interval_volume(exact);
+    TriangleMesh rounded = to_rounded(exact);
+    double sum = 0;
+    for (const Body* b : group) sum += std::abs(enclosed_volume(b->mesh));
+    if (!edges_used_twice(rounded) && std::abs(union_volume - sum) <= 1e-12 * sum) {
+      // The bodies only touch, along an edge or at a vertex, so their union is not a manifold;
+      // it would add nothing but that contact, so they are meshed side by side instead, each
+      // cell's fractions summed over them.
+      std::string ids;
+      for (const Body* b : group) ids += (ids.empty() ? "" : "+") + std::to_string(b->id), out.push_back(*b);
+      if (warn) warn("bodies " + ids + " touch along an edge or at a vertex without overlapping: meshed as separate bodies");
+      continue;
+    }
     Body u;
     u.id = group.front()->id;
     u.source = "union of";
     std::string ids;
     for (const Body* b : group) u.source += " " + b->source, ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
-    u.mesh = to_rounded(exact);
+    u.mesh = std::move(rounded);
     if (u.mesh.triangles.empty()) fail(ErrorKind::Geometry, u.source + ": the union is empty");
-    UnionReport::Group g{ids, method, u.mesh.triangles.size(), interval_volume(exact), {}};
+    UnionReport::Group g{ids, method, u.mesh.triangles.size(), union_volume, {}};
     for (const Body* b : group)
       for (const auto& t : b->mesh.triangles) g.input_triangles.push_back(sorted_corners(b->mesh, t));
     std::sort(g.input_triangles.begin(), g.input_triangles.end());

@@ -162,6 +162,17 @@ TEST(Union, TouchingCubesAreJoined) {
   expect_consistent(r);
 }
 
+// Their union would be non-manifold along the shared edge and adds no volume: meshed side by side.
+TEST(Union, BodiesTouchingAlongAnEdgeStaySeparate) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({1, 1, 0}, {2, 2, 1}), 2, "b")};
+  const auto r = mesh_bodies(bodies, cells_grid(8000), silent());
+  ASSERT_EQ(r.bodies.size(), 2u);
+  EXPECT_TRUE(r.unions.groups.empty());
+  EXPECT_NEAR(r.mesh_volume, 2.0, 1e-12);
+  EXPECT_NEAR(r.fraction_volume, 2.0, 1e-12);
+  expect_consistent(r);
+}
+
 TEST(Union, NoUnionMeshesEachBodyOnItsOwn) {
   std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({0.5, 0.25, 0.125}, {2.1, 1.5, 0.75}), 2, "b")};
   MeshSettings s;
