@@ -7,7 +7,11 @@
 namespace cutcell {
 namespace {
 
-std::int64_t padded_count(double length, double h) { return std::int64_t(std::ceil(length / h)) + 2; }
+// Cells along one axis, computed in double and capped before the conversion: a tiny --dx would
+// otherwise overflow the integer (the cap is far above any grid the 2^31-cell limit allows).
+std::int64_t axis_count(double n) { return n < 4e9 ? std::int64_t(n) : std::int64_t(4e9); }
+
+std::int64_t padded_count(double length, double h) { return axis_count(std::ceil(length / h)) + 2; }
 
 double padded_cells(const Vec3& size, double h) {
   double n = 1;
@@ -89,7 +93,7 @@ Grid make_grid(const GridRequest& req, const Vec3& lo, const Vec3& hi) {
       if (dims[a] < 1) fail(ErrorKind::Usage, "--dims must be positive integers");
     } else if (req.origin) {
       if (!((*req.origin)[a] <= lo[a])) fail(ErrorKind::Usage, "--origin " + describe(*req.origin) + " is above the model's lower corner " + describe(lo));
-      dims[a] = std::int64_t(std::floor((hi[a] - (*req.origin)[a]) / h)) + 2;
+      dims[a] = axis_count(std::floor((hi[a] - (*req.origin)[a]) / h)) + 2;
     } else {
       dims[a] = padded_count(size[a], h);
     }
@@ -97,7 +101,8 @@ Grid make_grid(const GridRequest& req, const Vec3& lo, const Vec3& hi) {
   }
   // Cell ids are packed with a triangle index into 64 bits in the scan conversion: 2^31 cells.
   if (double(dims[0]) * double(dims[1]) * double(dims[2]) >= 2147483648.0)
-    fail(ErrorKind::Usage, "grid of " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) + " cells is too large");
+    fail(ErrorKind::Usage, "grid of " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                               " cells is too large (at most 2^31 cells); use a larger --dx or fewer --cells");
   Grid g = grid_from(origin, {h, h, h}, dims);
   // Centring rounds: where the padding came out a hair under one cell, add a cell.
   if (!req.dims && !req.origin)

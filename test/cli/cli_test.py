@@ -173,7 +173,7 @@ class Cli(unittest.TestCase):
 
     def test_usage_errors_exit_1(self):
         cube = os.path.join(MODELS, "cube.stl")
-        for args in (["--cells", "0"], ["--cells", "abc"], ["--dx", "-1"], ["--cells", "100", "--dx", "1"],
+        for args in (["--cells", "0"], ["--cells", "abc"], ["--dx", "-1"], ["--dx", "1e-300"], ["--cells", "100", "--dx", "1"],
                      ["--dx", "0.1", "--origin", "1,2"], ["--bogus"], []):
             rc, _, err = run("mesh", cube, *args, "-o", os.path.join(self.tmp, "u"))
             self.assertEqual(rc, 1, (args, err))
