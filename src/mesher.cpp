@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 
 #include <unistd.h>
 #include <cmath>
@@ -103,6 +104,24 @@ void check_memory(const Grid& g, int writer_bytes_per_cell) {
   }
 }
 
+// Refuses a grid whose dense output files would not fit in the free space of the output folder's
+// disk (the folder itself may not exist yet: its nearest existing parent is asked).
+void check_disk(const Grid& g, const std::string& dir, int bytes_per_cell) {
+  if (dir.empty() || bytes_per_cell <= 0) return;
+  std::filesystem::path p = std::filesystem::absolute(dir);
+  std::error_code ec;
+  while (!std::filesystem::exists(p, ec) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+  const auto space = std::filesystem::space(p, ec);
+  if (ec) return;
+  const double need = double(bytes_per_cell) * double(g.cell_count());
+  if (need > double(space.available)) {
+    char msg[320];
+    std::snprintf(msg, sizeof msg, "the files of a grid of %lld cells need at least %.1f GiB and %s has %.1f GiB free: use fewer cells or --format ccm",
+                  (long long)g.cell_count(), need / 1073741824.0, dir.c_str(), double(space.available) / 1073741824.0);
+    fail(ErrorKind::Usage, msg);
+  }
+}
+
 // A shift that moves a model far from the origin next to it without rounding a single
 // coordinate: per axis a multiple of 2^k (2^k >= the model's extent), so that v - shift is exact
 // for every vertex (Sterbenz). Models near the origin are not shifted.
@@ -185,6 +204,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   if (local.origin) *local.origin = *local.origin - r.frame;
   r.grid = make_grid(local, lo, hi);
   check_memory(r.grid, settings.writer_bytes_per_cell);
+  check_disk(r.grid, settings.output_dir, settings.file_bytes_per_cell);
   const Grid& g = r.grid;
   r.type.assign(g.cell_count(), CellType::Outer);
   r.body.assign(g.cell_count(), 0);

@@ -113,6 +113,8 @@ int mesh_command(const std::vector<std::string>& args) {
   if (out.precision > 17) fail(ErrorKind::Usage, "--precision must be between 1 and 17");
   set_formats(vm["format"].as<std::string>(), out);
   options.settings.writer_bytes_per_cell = out.grid_vti ? 4 : 0;
+  options.settings.output_dir = out.dir;
+  options.settings.file_bytes_per_cell = (out.grid_vti ? 59 : 0) + (out.mesh_ccm ? 3 : 0);
   const bool quiet = vm.count("quiet") > 0;
 
   const auto start = std::chrono::steady_clock::now();
