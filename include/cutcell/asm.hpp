@@ -23,11 +23,18 @@ enum class SurfacePart : std::uint8_t { FreeSurface = 0, WettedWall = 1 };
 
 struct AsmSurface {
   std::vector<Vec3> points;
+  // Body faces wetted whole are not copied (they are most of a full step's output): their corners
+  // stay in the mesh's point array, and such a polygon is marked in_mesh.
+  const std::vector<Vec3>* mesh_points = nullptr;
   struct Polygon {
     SurfacePart part;
     std::uint32_t first, count;
+    bool in_mesh = false;  // corners in *mesh_points, else in points
   };
   std::vector<Polygon> polygons;
+  const Vec3& corner(const Polygon& p, std::uint32_t k) const { return (p.in_mesh ? *mesh_points : points)[p.first + k]; }
+  // The same surface with every corner in `points` (for the writers and the quality figures).
+  AsmSurface flattened() const;
   // Quality figures of the step.
   double enclosed_volume = 0;   // divergence theorem over all polygons
   std::size_t open_edges = 0;   // edges used by one polygon only (points welded exactly)

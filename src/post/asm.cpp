@@ -264,6 +264,10 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       for (std::uint32_t f = 0; f < cf.count; ++f) {
         if (!fluid_at(face_centroid_[cf.first + f])) continue;
         const auto& face = mesh_.faces[faces_[cf.first + f]];
+        if (mesh_.points.size() < (std::uint64_t(1) << 32)) {
+          out.polygons.push_back({SurfacePart::WettedWall, std::uint32_t(face.first_point), face.point_count, true});
+          continue;
+        }
         out.polygons.push_back({SurfacePart::WettedWall, std::uint32_t(out.points.size()), face.point_count});
         out.points.insert(out.points.end(), mesh_.points.begin() + std::ptrdiff_t(face.first_point),
                           mesh_.points.begin() + std::ptrdiff_t(face.first_point + face.point_count));
@@ -333,6 +337,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   }
   });
   AsmSurface out;
+  out.mesh_points = &mesh_.points;
   std::vector<std::size_t> point_at(parts.size() + 1, 0), poly_at(parts.size() + 1, 0);
   for (std::size_t k = 0; k < parts.size(); ++k) {
     point_at[k + 1] = point_at[k] + parts[k].points.size();
@@ -345,7 +350,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
     std::copy(parts[k].points.begin(), parts[k].points.end(), out.points.begin() + std::ptrdiff_t(point_at[k]));
     for (std::size_t p = 0; p < parts[k].polygons.size(); ++p) {
       auto poly = parts[k].polygons[p];
-      poly.first += std::uint32_t(point_at[k]);
+      if (!poly.in_mesh) poly.first += std::uint32_t(point_at[k]);
       out.polygons[poly_at[k] + p] = poly;
     }
   });
@@ -353,7 +358,24 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   return out;
 }
 
-void measure_quality(AsmSurface& out, const Vec3& o) {
+AsmSurface AsmSurface::flattened() const {
+  AsmSurface flat;
+  flat.enclosed_volume = enclosed_volume, flat.open_edges = open_edges, flat.max_outside = max_outside, flat.seconds = seconds;
+  std::size_t n = 0;
+  for (const auto& p : polygons) n += p.count;
+  flat.points.reserve(n);
+  flat.polygons.reserve(polygons.size());
+  for (const auto& p : polygons) {
+    flat.polygons.push_back({p.part, std::uint32_t(flat.points.size()), p.count});
+    for (std::uint32_t k = 0; k < p.count; ++k) flat.points.push_back(corner(p, k));
+  }
+  return flat;
+}
+
+void measure_quality(AsmSurface& surface, const Vec3& o) {
+  // On the flat copy: points are welded by position, wherever they are stored.
+  AsmSurface flat = surface.flattened();
+  AsmSurface& out = flat;
   // Points are welded by exact coordinates (sort, not a tree: this runs once per step).
   std::vector<std::uint32_t> order(out.points.size());
   for (std::uint32_t k = 0; k < order.size(); ++k) order[k] = k;
@@ -382,6 +404,8 @@ void measure_quality(AsmSurface& out, const Vec3& o) {
     out.open_edges += (e - k) % 2;
     k = e;
   }
+  surface.enclosed_volume = out.enclosed_volume;
+  surface.open_edges = out.open_edges;
 }
 
 namespace {
@@ -399,7 +423,8 @@ void commit_text(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-void write_asm_vtp(const std::string& path, const AsmSurface& s) {
+void write_asm_vtp(const std::string& path, const AsmSurface& surface) {
+  const AsmSurface s = surface.flattened();
   io::AtomicFile f(path);
   auto& o = f.stream();
   const std::uint64_t np = s.points.size(), nc = s.polygons.size();
@@ -425,7 +450,8 @@ void write_asm_vtp(const std::string& path, const AsmSurface& s) {
   f.commit();
 }
 
-void write_asm_ply(const std::string& path, const AsmSurface& s) {
+void write_asm_ply(const std::string& path, const AsmSurface& surface) {
+  const AsmSurface s = surface.flattened();
   io::AtomicFile f(path);
   auto& o = f.stream();
   o << "ply\nformat binary_little_endian 1.0\nelement vertex " << s.points.size()
@@ -440,7 +466,8 @@ void write_asm_ply(const std::string& path, const AsmSurface& s) {
   f.commit();
 }
 
-void write_asm_stl(const std::string& path, const AsmSurface& s) {
+void write_asm_stl(const std::string& path, const AsmSurface& surface) {
+  const AsmSurface s = surface.flattened();
   io::AtomicFile f(path);
   auto& o = f.stream();
   std::uint64_t n = 0;
