@@ -376,23 +376,28 @@ void measure_quality(AsmSurface& surface, const Vec3& o) {
   // On the flat copy: points are welded by position, wherever they are stored.
   AsmSurface flat = surface.flattened();
   AsmSurface& out = flat;
-  // Points are welded by exact coordinates (sort, not a tree: this runs once per step).
-  std::vector<std::uint32_t> order(out.points.size());
-  for (std::uint32_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return out.points[a] < out.points[b]; });
+  // Points are welded by exact coordinates: a sort of (point, index) pairs held together (an
+  // index sort with indirect compares was most of the command's time per step).
+  struct Keyed {
+    Vec3 p;
+    std::uint32_t index;
+  };
+  std::vector<Keyed> order(out.points.size());
+  for (std::uint32_t k = 0; k < order.size(); ++k) order[k] = {out.points[k], k};
+  std::sort(order.begin(), order.end(), [](const Keyed& a, const Keyed& b) { return a.p < b.p; });
   std::vector<std::uint32_t> id(out.points.size());
   for (std::size_t k = 0, next = 0; k < order.size(); ++k) {
-    if (k > 0 && out.points[order[k]] != out.points[order[k - 1]]) ++next;
-    id[order[k]] = std::uint32_t(next);
+    if (k > 0 && order[k].p != order[k - 1].p) ++next;
+    id[order[k].index] = std::uint32_t(next);
   }
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  std::vector<std::uint64_t> edges;  // (lower id << 32) | higher id
   double six_v = 0;
   for (const auto& poly : out.polygons) {
     for (std::uint32_t k = 1; k + 1 < poly.count; ++k)
       six_v += dot(out.points[poly.first] - o, cross(out.points[poly.first + k] - o, out.points[poly.first + k + 1] - o));
     for (std::uint32_t k = 0; k < poly.count; ++k) {
       const auto a = id[poly.first + k], b = id[poly.first + (k + 1) % poly.count];
-      if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
+      if (a != b) edges.push_back(std::uint64_t(std::min(a, b)) << 32 | std::max(a, b));
     }
   }
   out.enclosed_volume = six_v / 6;
