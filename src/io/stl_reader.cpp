@@ -88,7 +88,9 @@ std::vector<TriangleSoup> parse_ascii(const std::string& text, const std::string
       expect(cur, "loop");
       for (int c = 0; c < 3; ++c) {
         expect(cur, "vertex");
-        Vec3 v{cur.number(), cur.number(), cur.number()};
+        Vec3 v;
+        for (double& x : v)
+          if (auto why = number_problem(cur.token(), x); !why.empty()) cur.error("facet " + std::to_string(facet_number) + ": " + why);
         soup.corners.push_back(v);
       }
       auto end = cur.token();

@@ -14,7 +14,8 @@ bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' |
 
 bool has_bom(std::string_view s) { return s.size() >= 3 && s.substr(0, 3) == "\xEF\xBB\xBF"; }
 
-// The problem with a token that should be a finite number, or empty if it is one.
+}  // namespace
+
 std::string number_problem(std::string_view t, double& v) {
   auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
   if (t.empty() || ec == std::errc::invalid_argument || p != t.data() + t.size()) return "expected a number, found " + shown(t);
@@ -22,8 +23,6 @@ std::string number_problem(std::string_view t, double& v) {
   v += 0.0;  // -0.0 becomes +0.0, so that it welds with 0.0
   return {};
 }
-
-}  // namespace
 
 std::string shown(std::string_view t) {
   if (t.empty()) return "end of file";

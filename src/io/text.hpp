@@ -10,6 +10,9 @@ namespace cutcell::io {
 // A token as shown in a message: quoted and cut to 40 characters, or "end of file".
 std::string shown(std::string_view token);
 bool iequals(std::string_view a, std::string_view b);
+// What is wrong with a token that should be a finite number, or empty (and `value` set) if
+// nothing is.
+std::string number_problem(std::string_view token, double& value);
 // Whole-token parses; false if the token is not entirely a number of that kind.
 bool parse_integer(std::string_view token, std::int64_t& value);
 bool parse_count(std::string_view token, std::uint64_t& value);

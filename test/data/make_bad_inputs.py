@@ -71,7 +71,7 @@ BAD = {
     "header_only_solid.stl": (b"solid x" + b" " * 77, 2, "solid 'x' has no facets"),
     "nan_binary.stl": (binary(BOX[:3] + [((float("nan"), 0, 0), (1, 0, 0), (0, 1, 0))] + BOX[4:]), 2, "facet 4 has a non-finite"),
     "inf_binary.stl": (binary(BOX[:6] + [((float("inf"), 0, 0), (1, 0, 0), (0, 1, 0))] + BOX[7:]), 2, "facet 7 has a non-finite"),
-    "nan_ascii.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex nan 1 0", 1).encode(), 2, "not finite"),
+    "nan_ascii.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex nan 1 0", 1).encode(), 2, "facet 1: number 'nan' is out of range or not finite"),
     "overflow_ascii.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1e999 1 0", 1).encode(), 2, "out of range"),
     "comma_decimal.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1,5 1 0", 1).encode(), 2, "expected a number"),
     "missing_coordinate.stl": (ascii(BOX).replace("vertex 1 1 0", "vertex 1 1", 1).encode(), 2, "expected a number"),
