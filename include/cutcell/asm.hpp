@@ -64,7 +64,7 @@ class ShapeMapper {
 };
 
 // The enclosed volume and the open edges of a mapped surface (not part of the timed mapping).
-void measure_quality(AsmSurface& s, const Vec3& origin);
+void measure_quality(AsmSurface& s, const Vec3& origin, int threads = 0);
 
 void write_asm_vtp(const std::string& path, const AsmSurface& s);
 void write_asm_ply(const std::string& path, const AsmSurface& s);

@@ -59,4 +59,27 @@ inline std::vector<std::size_t> chunk_bounds(std::size_t n, std::size_t grain) {
   return b;
 }
 
+// Sorts v by `less` on up to `threads` threads: runs of a fixed size are sorted side by side and
+// merged pairwise, so the result (also the order of equal elements) is the same for any count.
+template <class T, class Less>
+void parallel_sort(std::vector<T>& v, Less less, int threads) {
+  constexpr std::size_t kRun = std::size_t(1) << 16;
+  auto bounds = chunk_bounds(v.size(), kRun);
+  parallel_for(bounds.size() - 1, threads, [&](std::size_t c) { std::sort(v.begin() + std::ptrdiff_t(bounds[c]), v.begin() + std::ptrdiff_t(bounds[c + 1]), less); });
+  if (bounds.size() <= 2) return;
+  std::vector<T> buffer(v.size());
+  while (bounds.size() > 2) {
+    std::vector<std::size_t> next{0};
+    for (std::size_t c = 2; c < bounds.size(); c += 2) next.push_back(bounds[c]);
+    if (next.back() != v.size()) next.push_back(v.size());
+    parallel_for(next.size() - 1, threads, [&](std::size_t m) {
+      const std::size_t b = bounds[2 * m], mid = bounds[2 * m + 1], e = next[m + 1];
+      std::merge(v.begin() + std::ptrdiff_t(b), v.begin() + std::ptrdiff_t(mid), v.begin() + std::ptrdiff_t(mid), v.begin() + std::ptrdiff_t(e),
+                 buffer.begin() + std::ptrdiff_t(b), less);
+    });
+    v.swap(buffer);
+    bounds = std::move(next);
+  }
+}
+
 }  // namespace cutcell

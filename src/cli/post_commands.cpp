@@ -122,7 +122,7 @@ int asm_command(const std::vector<std::string>& args) {
   double total = 0;
   for (std::size_t k = 0; k < fills.size(); ++k) {
     auto surface = mapper.map(fills[k]);
-    post::measure_quality(surface, mesh.grid.origin);
+    post::measure_quality(surface, mesh.grid.origin, options.threads);
     total += surface.seconds;
     char name[64];
     std::snprintf(name, sizeof name, "asm_%04zu", k + 1);

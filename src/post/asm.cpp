@@ -372,7 +372,7 @@ AsmSurface AsmSurface::flattened() const {
   return flat;
 }
 
-void measure_quality(AsmSurface& surface, const Vec3& o) {
+void measure_quality(AsmSurface& surface, const Vec3& o, int threads) {
   // On the flat copy: points are welded by position, wherever they are stored.
   AsmSurface flat = surface.flattened();
   AsmSurface& out = flat;
@@ -384,7 +384,7 @@ void measure_quality(AsmSurface& surface, const Vec3& o) {
   };
   std::vector<Keyed> order(out.points.size());
   for (std::uint32_t k = 0; k < order.size(); ++k) order[k] = {out.points[k], k};
-  std::sort(order.begin(), order.end(), [](const Keyed& a, const Keyed& b) { return a.p < b.p; });
+  parallel_sort(order, [](const Keyed& a, const Keyed& b) { return a.p < b.p; }, resolve_threads(threads));
   std::vector<std::uint32_t> id(out.points.size());
   for (std::size_t k = 0, next = 0; k < order.size(); ++k) {
     if (k > 0 && order[k].p != order[k - 1].p) ++next;
@@ -402,7 +402,7 @@ void measure_quality(AsmSurface& surface, const Vec3& o) {
   }
   out.enclosed_volume = six_v / 6;
   out.open_edges = 0;
-  std::sort(edges.begin(), edges.end());
+  parallel_sort(edges, std::less<>(), resolve_threads(threads));
   for (std::size_t k = 0; k < edges.size();) {
     std::size_t e = k;
     while (e < edges.size() && edges[e] == edges[k]) ++e;

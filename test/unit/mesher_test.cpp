@@ -2,6 +2,7 @@
 #include "shapes.hpp"
 
 #include <cutcell/error.hpp>
+#include <cutcell/parallel.hpp>
 
 #include <map>
 #include <cstring>
@@ -252,6 +253,28 @@ TEST(Validation, NestedShellsWithSameOrientationAreAnError) {
 
 namespace cutcell::test {
 namespace {
+
+TEST(Threads, ParallelSortSortsAndKeepsEqualsInTheSameOrderForAnyCount) {
+  for (std::size_t n : {0u, 1u, 65536u, 65537u, 300001u}) {
+    std::vector<std::pair<int, std::uint32_t>> base(n);
+    std::mt19937 random{static_cast<unsigned>(n)};
+    for (std::uint32_t k = 0; k < n; ++k) base[k] = {int(random() % 1000), k};  // many equal keys
+    std::vector<std::vector<std::pair<int, std::uint32_t>>> runs;
+    for (int threads : {1, 2, 5}) {
+      auto v = base;
+      parallel_sort(v, [](const auto& a, const auto& b) { return a.first < b.first; }, threads);
+      ASSERT_TRUE(std::is_sorted(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; }));
+      runs.push_back(std::move(v));
+    }
+    EXPECT_EQ(runs[0], runs[1]) << n;
+    EXPECT_EQ(runs[0], runs[2]) << n;
+    auto want = base;
+    std::sort(want.begin(), want.end());
+    auto got = runs[0];
+    std::sort(got.begin(), got.end());
+    EXPECT_EQ(got, want) << "a permutation of the input, n = " << n;
+  }
+}
 
 TEST(Threads, ResultsAreBitIdenticalForAnyThreadCount) {
   const auto m = transformed(torus({0, 0, 0}, 1.0, 0.35, 24, 48), rotation({1, 2, 0}, 0.4), {0.01, 0.02, 0.03});
