@@ -35,14 +35,28 @@ ExactMesh to_exact(const TriangleMesh& m) {
   return sm;
 }
 
-// Rounds the exact result to doubles, welding equal points again.
+// The double nearest to an exact coordinate (ties to the lower). Not CGAL::to_double: that rounds
+// the lazy number's current interval, whose width depends on whether some earlier predicate
+// happened to force the exact value, and that depends on the order the corefinement visited
+// things in, which follows heap addresses: the same union rounded differently from run to run.
+double nearest_double(const EK::FT& v) {
+  const auto& e = CGAL::exact(v);
+  using Q = std::decay_t<decltype(e)>;
+  const auto [lo, hi] = CGAL::to_interval(e);  // tight: hi is lo's successor or lo itself
+  if (lo == hi) return lo + 0.0;
+  const Q mid = (Q(lo) + Q(hi)) / 2;
+  return (e > mid ? hi : lo) + 0.0;
+}
+
+// Rounds the exact result to doubles, welding equal points again. Forces every exact point, so
+// that the intervals interval_volume() then sees are the tight ones too.
 TriangleMesh to_rounded(const ExactMesh& sm) {
   TriangleMesh m;
   std::vector<std::uint32_t> index(sm.number_of_vertices());
   std::map<Vec3, std::uint32_t> weld;
   for (auto v : sm.vertices()) {
     const auto& p = sm.point(v);
-    const Vec3 q{CGAL::to_double(p.x()) + 0.0, CGAL::to_double(p.y()) + 0.0, CGAL::to_double(p.z()) + 0.0};
+    const Vec3 q{nearest_double(p.x()), nearest_double(p.y()), nearest_double(p.z())};
     auto [it, inserted] = weld.try_emplace(q, std::uint32_t(m.vertices.size()));
     if (inserted) m.vertices.push_back(q);
     index[v.idx()] = it->second;
@@ -96,8 +110,9 @@ ExactMesh union_group(const std::vector<const Body*>& group, std::string& method
   }
 }
 
-// The union's volume from interval bounds of its exact points: rigorous to about 1e-16 and
-// without evaluating the exact numbers (CGAL's exact volume took longer than the union).
+// The union's volume from interval bounds of its exact points: rigorous to about 1e-16, without
+// an exact sum (CGAL's exact volume took longer than the union). Deterministic once to_rounded()
+// has made every point's interval tight.
 double interval_volume(const ExactMesh& sm) {
   using I = CGAL::Interval_nt<false>;
   typename I::Protector protect;
@@ -203,8 +218,8 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     }
     std::string method;
     const ExactMesh exact = union_group(group, method);
+    TriangleMesh rounded = to_rounded(exact);  // first: see to_rounded()
     const double union_volume = interval_volume(exact);
-    TriangleMesh rounded = to_rounded(exact);
     double sum = 0;
     for (const Body* b : group) sum += std::abs(enclosed_volume(b->mesh));
     if (!edges_used_twice(rounded) && std::abs(union_volume - sum) <= 1e-12 * sum) {
