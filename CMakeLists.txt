@@ -73,7 +73,7 @@ add_library(cutcell_lib STATIC
 target_include_directories(cutcell_lib PUBLIC include PRIVATE src)
 target_link_libraries(cutcell_lib PUBLIC PkgConfig::GMP CGAL::CGAL)
 
-add_executable(cutcell src/cli/main.cpp src/cli/mesh_command.cpp src/cli/post_commands.cpp)
+add_executable(cutcell src/cli/main.cpp src/cli/mesh_command.cpp src/cli/post_commands.cpp src/cli/large_pages.cpp)
 target_include_directories(cutcell PRIVATE src)
 target_link_libraries(cutcell PRIVATE cutcell_lib Boost::program_options)
 

@@ -67,7 +67,8 @@ class CellBuilder {
     const auto& candidates = out.candidates;
     // (candidates) -> (pieces, low-face sums), in chunks that end where a cell ends
     std::vector<std::size_t> bounds{0};
-    for (std::size_t i = kGrain; i < candidates.size(); i += kGrain) {
+    const std::size_t grain = grain_for(candidates.size());
+    for (std::size_t i = grain; i < candidates.size(); i += grain) {
       while (i < candidates.size() && candidates[i].cell == candidates[i - 1].cell) ++i;
       if (i < candidates.size()) bounds.push_back(i);
     }
@@ -140,10 +141,13 @@ class CellBuilder {
       p = e;
       if (l < lows_.size() && lows_[l].cell == id) ++l;
     }
-    const auto span_bounds = chunk_bounds(spans.size(), kGrain);
+    const auto span_bounds = chunk_bounds(spans.size(), grain_for(spans.size()));
     std::vector<FinishChunk> finished(span_bounds.size() - 1);
     parallel_for(finished.size(), threads, [&](std::size_t c) {
-      for (std::size_t s = span_bounds[c]; s < span_bounds[c + 1]; ++s) finish_cell(spans[s], finished[c]);
+      const std::size_t first = span_bounds[c], last = span_bounds[c + 1];
+      finished[c].cells.reserve(last - first);
+      finished[c].faces.reserve(last > first ? spans[last - 1].end - spans[first].begin : 0);
+      for (std::size_t s = first; s < last; ++s) finish_cell(spans[s], finished[c]);
     });
     std::vector<std::size_t> face_at{0}, cell_at{0};
     for (const auto& chunk : finished) {
@@ -167,6 +171,11 @@ class CellBuilder {
 
  private:
   static constexpr std::size_t kGrain = 2048;
+  // About 16 chunks, so that large grids give each chunk buffers of megabytes: those get huge
+  // pages (src/cli/large_pages.cpp), where thousands of small ones each faulted in page by page
+  // (100,000 faults at 16 million cells). The grain does not depend on the thread count: neither
+  // does the output.
+  static std::size_t grain_for(std::size_t n) { return std::max(kGrain, n / 16); }
 
   void clip_cell(const std::vector<CellTriangle>& cand, std::size_t b, std::size_t e, ClipChunk& out,
                  ClippedPolygon& poly, ClippedPolygon& scratch) const {
