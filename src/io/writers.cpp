@@ -20,29 +20,31 @@ namespace {
 // Binary output through a 1 MiB buffer: per-value ostream::write calls cost more than the data.
 class Sink {
  public:
-  explicit Sink(std::ostream& o) : o_(o) { buf_.reserve(kSize); }
+  explicit Sink(std::ostream& o) : o_(o), buf_(std::make_unique_for_overwrite<char[]>(kSize)) {}
   Sink(const Sink&) = delete;
   // Flushing may throw (disk full): done explicitly by the writers, never while unwinding.
   ~Sink() {
     if (std::uncaught_exceptions() == 0) flush();
   }
   void bytes(const void* p, std::size_t n) {
-    if (buf_.size() + n > kSize) flush();
+    if (used_ + n > kSize) flush();
     if (n >= kSize) {
       o_.write(static_cast<const char*>(p), std::streamsize(n));
       return;
     }
-    buf_.insert(buf_.end(), static_cast<const char*>(p), static_cast<const char*>(p) + n);
+    std::memcpy(buf_.get() + used_, p, n);
+    used_ += n;
   }
   void flush() {
-    o_.write(buf_.data(), std::streamsize(buf_.size()));
-    buf_.clear();
+    o_.write(buf_.get(), std::streamsize(used_));
+    used_ = 0;
   }
 
  private:
   static constexpr std::size_t kSize = 1 << 20;
   std::ostream& o_;
-  std::vector<char> buf_;
+  std::unique_ptr<char[]> buf_;
+  std::size_t used_ = 0;
 };
 
 template <class T>
@@ -150,22 +152,22 @@ void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merge
                       for (std::uint64_t c = 0; c < n; ++c) {
                         const auto ri = (*record_of)[c];
                         if (ri >= 0) {
-                          for (double a : merged[ri].af) put(s, a);
+                          put(s, merged[ri].af);
                           continue;
                         }
                         const auto idx = g.cell_index(CellId(c));
                         const bool in = r.type[c] == CellType::Inner;
+                        std::array<double, 6> af{};
                         for (int d = 0; d < 6; ++d) {
                           const int a = d / 2, side = d % 2 ? 1 : -1;
                           const std::int64_t ni = idx[a] + side;
-                          double v = 0;
                           if (ni >= 0 && ni < g.dims[a]) {
                             const std::uint64_t nc = c + side * stride[a];
                             const auto nr = (*record_of)[nc];
-                            v = nr >= 0 ? merged[nr].af[d ^ 1] : mesh::voxel_face_fraction(in, r.type[nc] == CellType::Inner);
+                            af[d] = nr >= 0 ? merged[nr].af[d ^ 1] : mesh::voxel_face_fraction(in, r.type[nc] == CellType::Inner);
                           }
-                          put(s, v);
                         }
+                        put(s, af);
                       }
                     }});
   std::vector<std::string> elements;
@@ -380,7 +382,7 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   names.push_back("summary.json");
   writers.push_back({"summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, names, o); }});
   std::vector<std::unique_ptr<AtomicFile>> files;
-  for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name));
+  for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name, resolve_threads(options.threads) > 1));
   parallel_for(writers.size(), options.threads, [&](std::size_t k) {
     guarded(dir / writers[k].first, [&] {
       writers[k].second(files[k]->stream());
