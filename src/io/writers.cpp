@@ -382,7 +382,7 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   names.push_back("summary.json");
   writers.push_back({"summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, names, o); }});
   std::vector<std::unique_ptr<AtomicFile>> files;
-  for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name, resolve_threads(options.threads) > 1));
+  for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name));
   parallel_for(writers.size(), options.threads, [&](std::size_t k) {
     guarded(dir / writers[k].first, [&] {
       writers[k].second(files[k]->stream());

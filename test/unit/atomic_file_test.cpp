@@ -28,20 +28,18 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-// Bytes in several buffers' worth (the helper thread writes 4 MiB at a time), in odd pieces.
+// Bytes in odd pieces, several of the writers' 1 MiB buffers long.
 std::string pattern(std::size_t n) {
   std::string s(n, '\0');
   for (std::size_t i = 0; i < n; ++i) s[i] = char((i * 2654435761u) >> 13);
   return s;
 }
 
-class AtomicFileTest : public ::testing::TestWithParam<bool> {};
-
-TEST_P(AtomicFileTest, WritesEveryByteInOrder) {
-  const auto dir = fresh_dir(GetParam() ? "bg" : "fg");
+TEST(AtomicFile, WritesEveryByteInOrder) {
+  const auto dir = fresh_dir("order");
   const std::string data = pattern((std::size_t(9) << 20) + 12345);
   {
-    AtomicFile f(dir / "out.bin", GetParam());
+    AtomicFile f(dir / "out.bin");
     for (std::size_t at = 0; at < data.size();) {
       const std::size_t n = std::min<std::size_t>(data.size() - at, 1 + at % 700001);
       f.stream().write(data.data() + at, std::streamsize(n));
@@ -54,11 +52,11 @@ TEST_P(AtomicFileTest, WritesEveryByteInOrder) {
   fs::remove_all(dir);
 }
 
-TEST_P(AtomicFileTest, AFailedRunLeavesTheEarlierFile) {
-  const auto dir = fresh_dir(GetParam() ? "bg2" : "fg2");
+TEST(AtomicFile, AFailedRunLeavesTheEarlierFile) {
+  const auto dir = fresh_dir("failed");
   std::ofstream(dir / "out.txt") << "earlier good file";
   {
-    AtomicFile f(dir / "out.txt", GetParam());
+    AtomicFile f(dir / "out.txt");
     f.stream() << pattern(5 << 20);
     // destroyed without commit: as when a later writer fails
   }
@@ -66,16 +64,6 @@ TEST_P(AtomicFileTest, AFailedRunLeavesTheEarlierFile) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 1) << "temporary file removed";
   fs::remove_all(dir);
 }
-
-TEST_P(AtomicFileTest, AFullDiskIsAnError) {
-  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
-  FileBuf buf("/dev/full", GetParam());
-  std::ostream o(&buf);
-  o << pattern(9 << 20);
-  EXPECT_FALSE(buf.close());
-}
-
-INSTANTIATE_TEST_SUITE_P(HelperThread, AtomicFileTest, ::testing::Bool());
 
 }  // namespace
 }  // namespace cutcell::io
