@@ -154,9 +154,11 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
 }
 
 // Topology and self-intersections of every body. After a union, only the bodies it made are
-// checked for self-intersections, near what it changed. On one thread: CGAL's box intersection
-// numbers boxes with a global counter (ID_EXPLICIT), which threads race on and which later
-// corefinements use to break ties, so running these side by side changed the union's output.
+// checked for self-intersections, near what it changed. On one thread, for two reasons: CGAL's
+// default boxes (ID_EXPLICIT) are numbered by a global counter that threads would race on, and
+// the corefinement breaks ties by comparing box addresses (ID_FROM_BOX_ADDRESS) across two
+// arrays, so the union's triangulation follows the heap layout, which work side by side would
+// make depend on scheduling (src/cli/large_pages.cpp says more).
 std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                                  const geometry::UnionReport* unions) {
   std::vector<geometry::BodyCheck> checks;
