@@ -1,4 +1,4 @@
-// Large blocks on transparent huge pages, for the CLI only.
+// The CLI's allocator policy: huge pages for large blocks, and (for ASM) freed memory kept for reuse.
 //
 // Why: on the virtual machines this runs on, a first touch of a 4 KiB page costs about 10 us, and
 // a 16-million-cell run touches about 1 GB: 260,000 faults, more system time than the meshing
@@ -13,6 +13,20 @@
 // (a different union in every run). Advice changes no address.
 //
 // Left out of sanitizer builds: their allocators check new/delete pairs themselves.
+#include "cli/commands.hpp"
+
+#include <malloc.h>
+
+// ASM maps step after step with the same buffer sizes; glibc hands blocks above its mmap
+// threshold back to the kernel when freed, and trims the heap top above 128 KiB, so every step
+// faulted in (and the kernel zeroed) fresh pages: 15-17 ms a step at 129,500 cells, 9.5 ms with
+// freed blocks kept for the next step (peak memory 164 -> 191 MB). Not used by `mesh`: one pass,
+// where retained blocks would only raise the peak.
+void cutcell::cli::reuse_freed_memory() {
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest; bigger blocks are still mapped
+  ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
+
 #if !defined(__SANITIZE_ADDRESS__) && !defined(CUTCELL_NO_LARGE_PAGES)
 
 #include <sys/mman.h>

@@ -117,6 +117,7 @@ int asm_command(const std::vector<std::string>& args) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (!std::filesystem::is_directory(dir)) fail(ErrorKind::BadInput, dir + ": cannot create output folder");
+  reuse_freed_memory();
   const post::ShapeMapper mapper(mesh, options);
   std::vector<std::string> names;
   double total = 0;
