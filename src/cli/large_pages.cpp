@@ -11,8 +11,6 @@
 // ties by comparing box addresses across two arrays, so the union's triangulation depends on the
 // heap layout, and aligning blocks to 2 MiB made that layout depend on where ASLR put the heap
 // (a different union in every run). Advice changes no address.
-//
-// Left out of sanitizer builds: their allocators check new/delete pairs themselves.
 #include "cli/commands.hpp"
 
 #include <malloc.h>
@@ -27,6 +25,8 @@ void cutcell::cli::reuse_freed_memory() {
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
+// The replacement operator new is left out of sanitizer builds: their allocators check new/delete
+// pairs themselves.
 #if !defined(__SANITIZE_ADDRESS__) && !defined(CUTCELL_NO_LARGE_PAGES)
 
 #include <sys/mman.h>

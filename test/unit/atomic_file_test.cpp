@@ -28,7 +28,7 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-// Bytes in odd pieces, several of the writers' 1 MiB buffers long.
+// Several MiB of bytes that differ from their neighbours, so a lost or repeated piece shows.
 std::string pattern(std::size_t n) {
   std::string s(n, '\0');
   for (std::size_t i = 0; i < n; ++i) s[i] = char((i * 2654435761u) >> 13);
