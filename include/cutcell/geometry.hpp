@@ -23,9 +23,16 @@ double surface_area(const TriangleMesh& mesh);
 // Throws Error(BadInput) naming the file, facet and edge; flips an inward body with a warning.
 BodyCheck check_topology(Body& body, const WarningSink& warn);
 
-// Self-intersections (CGAL): throws Error(Geometry) naming the first two intersecting facets.
-// With `changed` (a flag per triangle), only pairs with a changed triangle can intersect: the
-// union's rounded result is checked where corefinement cut it, not all over again.
+// Self-intersections, by the rules of CGAL's self_intersections() (triangles that share an edge
+// intersect only when folded flat onto each other, triangles that share a corner only when they
+// meet elsewhere too): up to `max_pairs` intersecting pairs of triangles (indices into
+// mesh.triangles, smaller first), sorted. With `changed` (a flag per triangle), only pairs with a
+// changed triangle can intersect: the union's rounded result is checked where corefinement cut
+// it, not all over again. The mesh must be welded and free of collinear triangles
+// (check_topology makes it so).
+std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
+                                                                        std::size_t max_pairs);
+// Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
 void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr);
 
 struct UnionReport {

@@ -1,22 +1,42 @@
-// Self-intersection and body-body checks with CGAL's filtered exact predicates (Epick).
+// Self-intersections of a closed, welded mesh. The pairs to test come from CGAL's box
+// intersection; each pair is decided by the same rules as CGAL's self_intersections() (neighbours
+// across an edge intersect only when folded flat onto each other; triangles sharing a corner only
+// when one's opposite edge meets the other), but most pairs are settled by floating-point
+// filters first. CGAL's version went to exact arithmetic for every flat pair of neighbours on a
+// face parallel to an axis (its coplanarity test is then exactly zero, and so is one projection
+// of its coplanar orientation): about half of the validation time on the casting set. What the
+// filters cannot settle goes to CGAL's exact (Epick) triangle and segment tests.
 #include "geometry/cgal_mesh.hpp"
+#include "geometry/predicates.hpp"
 
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
 
-#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Intersections_3/Segment_3_Triangle_3.h>
+#include <CGAL/Intersections_3/Triangle_3_Triangle_3.h>
 #include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
 
 namespace cutcell::geometry {
-namespace PMP = CGAL::Polygon_mesh_processing;
-using detail::SurfaceMesh;
-
 namespace {
-struct FirstPairFound {};
 
-using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
+// A triangle's box whose id is the triangle's index: it survives the copies the algorithm makes of
+// its sequences (an address id would not: boxes as values then lose pairs, boxes behind pointers
+// were twice as slow here) and needs no global counter (CGAL's ID_EXPLICIT has one).
+class Box : public CGAL::Box_intersection_d::Box_d<double, 3, CGAL::Box_intersection_d::ID_NONE> {
+ public:
+  using ID = std::size_t;
+  Box(double lo[3], double hi[3], std::uint32_t t) : Box_d(lo, hi), t_(t) {}
+  ID id() const { return t_; }
+  std::uint32_t info() const { return t_; }
+
+ private:
+  std::uint32_t t_;
+};
+using Point = detail::Kernel::Point_3;
+
+struct EnoughPairsFound {};
 
 Box box_of(const TriangleMesh& m, std::uint32_t t) {
   double lo[3], hi[3];
@@ -27,46 +47,168 @@ Box box_of(const TriangleMesh& m, std::uint32_t t) {
   return Box(lo, hi, t);
 }
 
-// The changed facets and every facet whose box meets one of theirs: the only ones that can be in
-// an intersecting pair when the unchanged facets are known not to intersect each other.
-std::vector<SurfaceMesh::Face_index> facets_near(const TriangleMesh& m, const std::vector<std::uint8_t>& changed) {
-  std::vector<Box> all, moved;
-  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
-    all.push_back(box_of(m, t));
-    if (changed[t]) moved.push_back(all.back());
+Point point(const Vec3& p) { return Point(p[0], p[1], p[2]); }
+
+// A coordinate plane onto which triangle (a, b, c) projects with non-zero area, and the sign of
+// that area (the normal's dominant axis first: there the filter decides).
+struct Projection {
+  int x, y, sign;
+};
+Projection projection_of(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 n = cross(b - a, c - a);
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(n[k]) > std::abs(n[axis])) axis = k;
+  for (int k = 0; k < 3; ++k, axis = next_axis(axis)) {
+    const int x = next_axis(axis), y = next_axis(x);
+    if (const int s = orient2d(a[x], a[y], b[x], b[y], c[x], c[y])) return {x, y, s};
   }
-  std::vector<std::uint8_t> keep(changed);
-  CGAL::box_intersection_d(moved.begin(), moved.end(), all.begin(), all.end(),
-                           [&](const Box&, const Box& b) { keep[b.info()] = 1; });
-  std::vector<SurfaceMesh::Face_index> faces;
-  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
-    if (keep[t]) faces.push_back(SurfaceMesh::Face_index(t));
-  return faces;
+  return {0, 1, 0};  // collinear corners: check_topology drops such facets before
 }
+
+int side_in(const Projection& p, const Vec3& a, const Vec3& b, const Vec3& q) {
+  return orient2d_filtered(a[p.x], a[p.y], b[p.x], b[p.y], q[p.x], q[p.y]);
+}
+
+// Neighbours across edge (u, v) with opposite corners r and s overlap only when all four points
+// are coplanar and r, s lie on the same side of the edge. The side is decided first, in a
+// projection where (u, v, r) has area `p` (that of its triangle: u, v, r are its corners in
+// turn): for coplanar points it is the side in their plane, and "opposite sides" answers no
+// whether or not they are coplanar.
+bool folded_onto_each_other(const Vec3& u, const Vec3& v, const Vec3& r, const Vec3& s, const Projection& p) {
+  if (orient2d(u[p.x], u[p.y], v[p.x], v[p.y], s[p.x], s[p.y]) != p.sign) return false;
+  return orient3d(u, v, r, s) == 0;
+}
+
+// Whether every corner of `other` not shared with t lies strictly on one side of t's plane, as
+// far as the filter can tell: then the triangles meet at most in their shared corners.
+bool strictly_on_one_side_of_plane(const PlaneFilter& plane, const std::array<const Vec3*, 3>& other, const std::array<bool, 3>& shared) {
+  int side = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (shared[k]) continue;
+    const int o = plane.side(*other[k]);
+    if (o == kUndecided || o == 0 || (side && o != side)) return false;
+    side = o;
+  }
+  return true;
+}
+
+// Whether, in a projection where t has area, a line through an edge of t has every corner of
+// `other` that is not an endpoint of that edge strictly outside t: then the projections, and so
+// the triangles, meet at most in shared corners (a triangle projects one to one).
+bool separated_by_an_edge_line(const std::array<const Vec3*, 3>& t, const std::array<std::uint32_t, 3>& ti,
+                               const std::array<const Vec3*, 3>& other, const std::array<std::uint32_t, 3>& oi,
+                               const Projection& p) {
+  if (p.sign == 0) return false;
+  for (int e = 0; e < 3; ++e) {
+    const int e1 = (e + 1) % 3;
+    bool separates = true;
+    for (int k = 0; k < 3 && separates; ++k) {
+      if (oi[k] == ti[e] || oi[k] == ti[e1]) continue;
+      separates = side_in(p, *t[e], *t[e1], *other[k]) == -p.sign;
+    }
+    if (separates) return true;
+  }
+  return false;
+}
+
+// The planes and projections of all triangles are computed once: a triangle of the union's cut
+// faces is in hundreds of pairs (3.3 million pairs for 18,000 triangles on the casting set).
+class PairTest {
+ public:
+  explicit PairTest(const TriangleMesh& m) : m_(m) {
+    planes_.reserve(m.triangles.size());
+    projections_.reserve(m.triangles.size());
+    for (const auto& t : m.triangles) {
+      planes_.emplace_back(at(t[0]), at(t[1]), at(t[2]));
+      projections_.push_back(projection_of(at(t[0]), at(t[1]), at(t[2])));
+    }
+  }
+
+  bool intersect(std::uint32_t f, std::uint32_t g) const {
+    const Tri &a = m_.triangles[f], &b = m_.triangles[g];
+    std::array<bool, 3> a_shared{}, b_shared{};
+    int shared = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (a[i] == b[j]) a_shared[i] = b_shared[j] = true, ++shared;
+    if (shared == 3) return true;  // the same corners twice (check_topology refuses them first)
+    if (shared == 2) {
+      const int r = int(std::find(a_shared.begin(), a_shared.end(), false) - a_shared.begin());
+      const int s = int(std::find(b_shared.begin(), b_shared.end(), false) - b_shared.begin());
+      return folded_onto_each_other(at(a[(r + 1) % 3]), at(a[(r + 2) % 3]), at(a[r]), at(b[s]), projections_[f]);
+    }
+    const std::array<const Vec3*, 3> pa{&at(a[0]), &at(a[1]), &at(a[2])}, pb{&at(b[0]), &at(b[1]), &at(b[2])};
+    if (strictly_on_one_side_of_plane(planes_[f], pb, b_shared) || strictly_on_one_side_of_plane(planes_[g], pa, a_shared)) return false;
+    if (separated_by_an_edge_line(pa, a, pb, b, projections_[f]) || separated_by_an_edge_line(pb, b, pa, a, projections_[g])) return false;
+    return shared == 1 ? exact_beyond_shared_corner(a, b, a_shared, b_shared) : exact_triangles_meet(pa, pb);
+  }
+
+ private:
+  const Vec3& at(std::uint32_t v) const { return m_.vertices[v]; }
+
+  static bool exact_triangles_meet(const std::array<const Vec3*, 3>& a, const std::array<const Vec3*, 3>& b) {
+    using T = detail::Kernel::Triangle_3;
+    return CGAL::do_intersect(T(point(*a[0]), point(*a[1]), point(*a[2])), T(point(*b[0]), point(*b[1]), point(*b[2])));
+  }
+
+  // CGAL's rule for a shared corner: an intersection iff the edge opposite it in one triangle
+  // meets the other triangle.
+  bool exact_beyond_shared_corner(const Tri& a, const Tri& b, const std::array<bool, 3>& as, const std::array<bool, 3>& bs) const {
+    using T = detail::Kernel::Triangle_3;
+    using S = detail::Kernel::Segment_3;
+    const int i = int(std::find(as.begin(), as.end(), true) - as.begin());
+    const int j = int(std::find(bs.begin(), bs.end(), true) - bs.begin());
+    const T ta(point(at(a[0])), point(at(a[1])), point(at(a[2]))), tb(point(at(b[0])), point(at(b[1])), point(at(b[2])));
+    return CGAL::do_intersect(ta, S(point(at(b[(j + 1) % 3])), point(at(b[(j + 2) % 3])))) ||
+           CGAL::do_intersect(tb, S(point(at(a[(i + 1) % 3])), point(at(a[(i + 2) % 3]))));
+  }
+
+  const TriangleMesh& m_;
+  std::vector<PlaneFilter> planes_;
+  std::vector<Projection> projections_;
+};
+
 }  // namespace
 
-void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed) {
-  SurfaceMesh sm = detail::to_surface_mesh(body.mesh);
-  std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index> pair;
-  struct Out {
-    std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>* dst;
-    Out& operator*() { return *this; }
-    Out& operator++() { return *this; }
-    Out operator++(int) { return *this; }
-    Out& operator=(const std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>& p) {
-      *dst = p;
-      throw FirstPairFound{};
-    }
+std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
+                                                                        std::size_t max_pairs) {
+  const PairTest test(mesh);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> found;
+  if (max_pairs == 0) return found;
+  auto check = [&](const Box& a, const Box& b) {
+    const std::uint32_t f = a.info(), g = b.info();
+    if (f == g) return;
+    // With `changed`, a pair of two changed triangles comes up twice: test it from the smaller.
+    if (changed && (*changed)[g] && g < f) return;
+    if (!test.intersect(f, g)) return;
+    found.push_back(std::minmax(f, g));
+    if (found.size() == max_pairs) throw EnoughPairsFound{};
   };
+  std::vector<Box> all;
+  all.reserve(mesh.triangles.size());
+  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t));
   try {
-    if (changed)
-      PMP::self_intersections(facets_near(body.mesh, *changed), sm, Out{&pair});
-    else
-      PMP::self_intersections(sm, Out{&pair});
-  } catch (const FirstPairFound&) {
-    fail(ErrorKind::Geometry, body.source + ": the surface intersects itself: facets " +
-                                  std::to_string(body.mesh.facet[pair.first.idx()]) + " and " +
-                                  std::to_string(body.mesh.facet[pair.second.idx()]) +
+    if (changed) {
+      // Pairs of unchanged triangles were checked before the union and cannot intersect.
+      std::vector<Box> moved;
+      for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t)
+        if ((*changed)[t]) moved.push_back(all[t]);
+      CGAL::box_intersection_d(moved.begin(), moved.end(), all.begin(), all.end(), check);
+    } else {
+      CGAL::box_self_intersection_d(all.begin(), all.end(), check);
+    }
+  } catch (const EnoughPairsFound&) {
+  }
+  std::sort(found.begin(), found.end());
+  return found;
+}
+
+void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed) {
+  if (const auto pairs = self_intersections(body.mesh, changed, 1); !pairs.empty()) {
+    const auto& pair = pairs.front();
+    fail(ErrorKind::Geometry, body.source + ": the surface intersects itself: facets " + std::to_string(body.mesh.facet[pair.first]) +
+                                  " and " + std::to_string(body.mesh.facet[pair.second]) +
                                   " cross; repair the model (or split it into bodies for the union step)");
   }
 }

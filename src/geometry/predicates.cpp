@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cfloat>
+#include <cmath>
 
 namespace cutcell::geometry {
 namespace {
@@ -17,7 +18,25 @@ constexpr double kTiny = 1e-250;  // below this products may be subnormal: go ex
 int sign_of(const mpq_class& q) { return sgn(q); }
 int sign_of(double x) { return (x > 0) - (x < 0); }
 
+// x = b - a, and whether it is exact (Knuth's two-sum error is zero).
+bool exact_difference(double b, double a, double& x) {
+  x = b - a;
+  const double bv = b - x, av = x + bv;
+  return (b - av) + (bv - a) == 0;
+}
+// p = x * y, and whether it is exact (away from underflow, where the residual could vanish).
+bool exact_product(double x, double y, double& p) {
+  p = x * y;
+  return (x == 0 || y == 0 || std::abs(p) > kTiny) && std::fma(x, y, -p) == 0;
+}
+
 int orient2d_exact(double ax, double ay, double bx, double by, double cx, double cy) {
+  // Without GMP when both products are doubles: axis-parallel and grid-aligned input, where the
+  // determinant is exactly zero and the filter cannot decide, is mostly like that.
+  double u, v, w, z, left, right;
+  if (exact_difference(bx, ax, u) && exact_difference(cy, ay, v) && exact_difference(by, ay, w) && exact_difference(cx, ax, z) &&
+      exact_product(u, v, left) && exact_product(w, z, right))
+    return (left > right) - (left < right);
   mpq_class det = (mpq_class(bx) - ax) * (mpq_class(cy) - ay) - (mpq_class(by) - ay) * (mpq_class(cx) - ax);
   return sign_of(det);
 }
@@ -56,29 +75,45 @@ std::uint64_t thread_exact_count() { return t_counts.exact; }
 
 PredicateCounts predicate_counts() { return {g_filtered.load() + t_counts.filtered, g_exact.load() + t_counts.exact}; }
 
-int orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
+int orient2d_filtered(double ax, double ay, double bx, double by, double cx, double cy) {
   const double left = (bx - ax) * (cy - ay);
   const double right = (by - ay) * (cx - ax);
   const double det = left - right;
   const double sum = std::abs(left) + std::abs(right);
-  if (std::abs(det) > kOrient2dBound * sum && sum > kTiny) {
+  return std::abs(det) > kOrient2dBound * sum && sum > kTiny ? sign_of(det) : kUndecided;
+}
+
+PlaneFilter::PlaneFilter(const Vec3& a, const Vec3& b, const Vec3& c) : a_(a) {
+  const Vec3 u = b - a, v = c - a;
+  m_ = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  abs_ = {std::abs(u[1] * v[2]) + std::abs(u[2] * v[1]), std::abs(u[2] * v[0]) + std::abs(u[0] * v[2]),
+          std::abs(u[0] * v[1]) + std::abs(u[1] * v[0])};
+}
+
+int PlaneFilter::side(const Vec3& d) const {
+  const Vec3 w = d - a_;
+  const double det = m_[0] * w[0] + m_[1] * w[1] + m_[2] * w[2];
+  const double perm = abs_[0] * std::abs(w[0]) + abs_[1] * std::abs(w[1]) + abs_[2] * std::abs(w[2]);
+  return std::abs(det) > kOrient3dBound * perm && perm > kTiny ? sign_of(det) : kUndecided;
+}
+
+int orient3d_filtered(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) { return PlaneFilter(a, b, c).side(d); }
+
+int orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
+  const int s = orient2d_filtered(ax, ay, bx, by, cx, cy);
+  if (s != kUndecided) {
     ++t_counts.filtered;
-    return sign_of(det);
+    return s;
   }
   ++t_counts.exact;
   return orient2d_exact(ax, ay, bx, by, cx, cy);
 }
 
 int orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
-  const Vec3 u = b - a, v = c - a, w = d - a;
-  const double m0 = u[1] * v[2] - u[2] * v[1], m1 = u[2] * v[0] - u[0] * v[2], m2 = u[0] * v[1] - u[1] * v[0];
-  const double det = m0 * w[0] + m1 * w[1] + m2 * w[2];
-  const double perm = (std::abs(u[1] * v[2]) + std::abs(u[2] * v[1])) * std::abs(w[0]) +
-                      (std::abs(u[2] * v[0]) + std::abs(u[0] * v[2])) * std::abs(w[1]) +
-                      (std::abs(u[0] * v[1]) + std::abs(u[1] * v[0])) * std::abs(w[2]);
-  if (std::abs(det) > kOrient3dBound * perm && perm > kTiny) {
+  const int s = orient3d_filtered(a, b, c, d);
+  if (s != kUndecided) {
     ++t_counts.filtered;
-    return sign_of(det);
+    return s;
   }
   ++t_counts.exact;
   return orient3d_exact(a, b, c, d);

@@ -22,6 +22,20 @@ std::uint64_t thread_exact_count();
 int orient2d(double ax, double ay, double bx, double by, double cx, double cy);
 // sign(((b-a) x (c-a)) . (d-a)): the side of d relative to the plane through a, b, c.
 int orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
+// The same signs from the floating-point filter alone, kUndecided where it cannot tell (no exact
+// fallback, not counted): for tests that have a cheaper way out than exact arithmetic.
+inline constexpr int kUndecided = 2;
+int orient2d_filtered(double ax, double ay, double bx, double by, double cx, double cy);
+int orient3d_filtered(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
+// orient3d_filtered for one plane (a, b, c) and many points d, its cross product computed once.
+class PlaneFilter {
+ public:
+  PlaneFilter(const Vec3& a, const Vec3& b, const Vec3& c);
+  int side(const Vec3& d) const;
+
+ private:
+  Vec3 a_, m_, abs_;
+};
 
 // Side of the perturbed plane (axis q, value Q) a triangle corner lies on: +1 when coord >= Q.
 inline int corner_side(double coord, double Q) { return coord >= Q ? 1 : -1; }

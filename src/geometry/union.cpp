@@ -40,6 +40,9 @@ ExactMesh to_exact(const TriangleMesh& m) {
 // happened to force the exact value, and that depends on the order the corefinement visited
 // things in, which follows heap addresses: the same union rounded differently from run to run.
 double nearest_double(const EK::FT& v) {
+  // A point interval holds the exact value whatever the history (input points are all such), and
+  // the exact value costs a GMP number and a lock: about 0.2 s on the casting set.
+  if (const auto [lo, hi] = CGAL::to_interval(v); lo == hi) return lo + 0.0;
   const auto& e = CGAL::exact(v);
   using Q = std::decay_t<decltype(e)>;
   const auto [lo, hi] = CGAL::to_interval(e);  // tight: hi is lo's successor or lo itself
