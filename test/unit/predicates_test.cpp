@@ -1,6 +1,9 @@
 #include "geometry/predicates.hpp"
 
+#include <gmpxx.h>
 #include <gtest/gtest.h>
+
+#include <random>
 
 namespace cutcell::geometry {
 namespace {
@@ -13,6 +16,32 @@ TEST(Predicates, Orient2dIsExactNearDegeneracy) {
   EXPECT_EQ(orient2d(b, b, 24, 24, up, b), -1);
   EXPECT_EQ(orient2d(b, b, 24, 24, b, up), 1);
   EXPECT_EQ(orient2d(0.1, 0.1, 0.7, 0.7, 0.3, 0.3), orient2d(0.3, 0.3, 0.1, 0.1, 0.7, 0.7)) << "cyclic symmetry";
+}
+
+// orient2d decides degenerate cases without GMP when the products are exact; against rationals on
+// collinear and nearly collinear points whose differences and products are exact, inexact, or
+// exact only on one side.
+TEST(Predicates, Orient2dMatchesRationalsOnDegenerateInput) {
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<int> small(-4, 4);
+  const double scales[] = {1.0, 0.1, 1.0 / 3, 1e10, 0.5, 3.0e-3};
+  const double offsets[] = {0.0, 1e8, 0.3, -7.25};
+  int zero = 0, nonzero = 0;
+  for (int n = 0; n < 200000; ++n) {
+    const double s = scales[n % 6], o = offsets[(n / 6) % 4];
+    const double ax = o + small(rng) * s, ay = o + small(rng) * s;
+    const int dx = small(rng), dy = small(rng);
+    const int t = small(rng);
+    const double bx = ax + dx * s, by = ay + dy * s;
+    double cx = ax + t * dx * s, cy = ay + t * dy * s;  // on the line in real numbers
+    if (n % 5 == 1) cy = std::nextafter(cy, 1e300);
+    if (n % 5 == 2) cx = std::nextafter(cx, -1e300);
+    const mpq_class det = (mpq_class(bx) - ax) * (mpq_class(cy) - ay) - (mpq_class(by) - ay) * (mpq_class(cx) - ax);
+    ASSERT_EQ(orient2d(ax, ay, bx, by, cx, cy), sgn(det)) << n;
+    ++(sgn(det) ? nonzero : zero);
+  }
+  EXPECT_GT(zero, 20000);
+  EXPECT_GT(nonzero, 20000);
 }
 
 TEST(Predicates, LinePierceIsDecidedByThePerturbationOnSharedEdges) {
