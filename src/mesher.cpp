@@ -154,22 +154,21 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
 }
 
 // Topology and self-intersections of every body. After a union, only the bodies it made are
-// checked for self-intersections, near what it changed. On one thread, for two reasons: CGAL's
-// default boxes (ID_EXPLICIT) are numbered by a global counter that threads would race on, and
-// the corefinement breaks ties by comparing box addresses (ID_FROM_BOX_ADDRESS) across two
-// arrays, so the union's triangulation follows the heap layout, which work side by side would
-// make depend on scheduling (src/cli/large_pages.cpp says more).
+// checked for self-intersections, near what it changed. Before a union, on one thread: CGAL's
+// corefinement breaks ties by comparing box addresses (ID_FROM_BOX_ADDRESS) across two arrays, so
+// the union's triangulation follows the heap layout, which work side by side before it would make
+// depend on scheduling (src/cli/large_pages.cpp says more). `threads` is used when no union follows.
 std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, const WarningSink& warn,
-                                                 const geometry::UnionReport* unions) {
+                                                 const geometry::UnionReport* unions, int threads) {
   std::vector<geometry::BodyCheck> checks;
   std::size_t group = 0;  // the union bodies come in the order of their groups
   for (Body& b : bodies) {
     checks.push_back(geometry::check_topology(b, warn));
     if (!unions) {
-      geometry::check_self_intersections(b);
+      geometry::check_self_intersections(b, nullptr, threads);
     } else if (b.source.starts_with("union of")) {
       const auto changed = geometry::changed_triangles(b.mesh, unions->groups[group++].input_triangles);
-      geometry::check_self_intersections(b, &changed);
+      geometry::check_self_intersections(b, &changed, threads);
     }
   }
   return checks;
@@ -181,16 +180,17 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   const GridRequest& request = settings.grid;
   StageClock clock(r, reporter);
   r.bodies = std::move(bodies);
+  const bool union_follows = settings.union_bodies && r.bodies.size() > 1;
   clock.run("validate", [&] {
-    r.checks = validate_bodies(r.bodies, reporter.warning, nullptr);
+    r.checks = validate_bodies(r.bodies, reporter.warning, nullptr, union_follows ? 1 : threads);
     return 0;
   });
-  if (settings.union_bodies && r.bodies.size() > 1) {
+  if (union_follows) {
     clock.run("union", [&] {
       r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning);
       // The rounded union is checked like an input (rounding must not have broken it), its
       // self-intersections only near the triangles the union cut.
-      if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions);
+      if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions, threads);
       return 0;
     });
   }

@@ -25,15 +25,16 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 
 // Self-intersections, by the rules of CGAL's self_intersections() (triangles that share an edge
 // intersect only when folded flat onto each other, triangles that share a corner only when they
-// meet elsewhere too): up to `max_pairs` intersecting pairs of triangles (indices into
-// mesh.triangles, smaller first), sorted. With `changed` (a flag per triangle), only pairs with a
-// changed triangle can intersect: the union's rounded result is checked where corefinement cut
-// it, not all over again. The mesh must be welded and free of collinear triangles
-// (check_topology makes it so).
+// meet elsewhere too): the smallest `max_pairs` intersecting pairs of triangles (indices into
+// mesh.triangles, smaller first), sorted; the same for any thread count. With `changed` (a flag
+// per triangle), only pairs with a changed triangle can intersect: the union's rounded result is
+// checked where corefinement cut it, not all over again. The mesh must be welded and free of
+// collinear triangles (check_topology makes it so). Threads change the heap's layout, which
+// CGAL's corefinement follows (see validate_bodies in mesher.cpp): one thread before a union.
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
-                                                                        std::size_t max_pairs);
+                                                                        std::size_t max_pairs, int threads = 1);
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
-void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr);
+void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr, int threads = 1);
 
 struct UnionReport {
   struct Group {

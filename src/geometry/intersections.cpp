@@ -11,6 +11,7 @@
 
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
+#include <cutcell/parallel.hpp>
 
 #include <CGAL/Intersections_3/Segment_3_Triangle_3.h>
 #include <CGAL/Intersections_3/Triangle_3_Triangle_3.h>
@@ -36,7 +37,9 @@ class Box : public CGAL::Box_intersection_d::Box_d<double, 3, CGAL::Box_intersec
 };
 using Point = detail::Kernel::Point_3;
 
-struct EnoughPairsFound {};
+// Below this many boxes the algorithm compares all pairs: CGAL's self_intersections() uses the
+// same; the default (10) made validating fandisk_large 25% slower here.
+constexpr std::ptrdiff_t kCutoff = 2000;
 
 Box box_of(const TriangleMesh& m, std::uint32_t t) {
   double lo[3], hi[3];
@@ -171,41 +174,89 @@ class PairTest {
 
 }  // namespace
 
+namespace {
+// Slabs across the longest side of the model for threads to work on side by side, bounded at
+// quantiles of the boxes' lower ends. A box is in every slab it overlaps, and a pair belongs to
+// the slab that holds the larger of its two lower ends (both boxes reach into it), so each pair
+// is tested once and the pairs found are the same for any number of slabs.
+struct Slabs {
+  int axis = 0;
+  std::vector<double> start;  // lower bound of each slab after the first
+  std::size_t count() const { return start.size() + 1; }
+  std::size_t of(double x) const { return std::size_t(std::upper_bound(start.begin(), start.end(), x) - start.begin()); }
+};
+
+Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n) {
+  Slabs s;
+  double lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) lo[a] = boxes.front().min_coord(a), hi[a] = boxes.front().max_coord(a);
+  for (const Box& b : boxes)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], b.min_coord(a)), hi[a] = std::max(hi[a], b.max_coord(a));
+  for (int a = 1; a < 3; ++a)
+    if (hi[a] - lo[a] > hi[s.axis] - lo[s.axis]) s.axis = a;
+  std::vector<double> ends;
+  ends.reserve(boxes.size());
+  for (const Box& b : boxes) ends.push_back(b.min_coord(s.axis));
+  std::sort(ends.begin(), ends.end());
+  for (std::size_t k = 1; k < n; ++k)
+    if (const double x = ends[k * ends.size() / n]; s.start.empty() || x > s.start.back()) s.start.push_back(x);
+  return s;
+}
+
+std::vector<Box> in_slab(const std::vector<Box>& boxes, const Slabs& s, std::size_t k) {
+  std::vector<Box> out;
+  for (const Box& b : boxes)
+    if (s.of(b.min_coord(s.axis)) <= k && s.of(b.max_coord(s.axis)) >= k) out.push_back(b);
+  return out;
+}
+}  // namespace
+
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
-                                                                        std::size_t max_pairs) {
+                                                                        std::size_t max_pairs, int threads) {
+  using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
+  if (max_pairs == 0 || mesh.triangles.empty()) return {};
   const PairTest test(mesh);
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> found;
-  if (max_pairs == 0) return found;
-  auto check = [&](const Box& a, const Box& b) {
-    const std::uint32_t f = a.info(), g = b.info();
-    if (f == g) return;
-    // With `changed`, a pair of two changed triangles comes up twice: test it from the smaller.
-    if (changed && (*changed)[g] && g < f) return;
-    if (!test.intersect(f, g)) return;
-    found.push_back(std::minmax(f, g));
-    if (found.size() == max_pairs) throw EnoughPairsFound{};
-  };
   std::vector<Box> all;
   all.reserve(mesh.triangles.size());
   for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t));
-  try {
+  std::vector<Box> query;  // with `changed`: pairs of unchanged triangles cannot intersect
+  if (changed)
+    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t)
+      if ((*changed)[t]) query.push_back(all[t]);
+  const Slabs slabs = slabs_for(all, threads <= 1 ? 1 : 4 * std::size_t(threads));
+  std::vector<Pairs> found(slabs.count());
+  // Each slab keeps its smallest pairs, so the answer is the smallest max_pairs for any slabs.
+  auto keep_smallest = [max_pairs](Pairs& p) {
+    std::sort(p.begin(), p.end());
+    if (p.size() > max_pairs) p.resize(max_pairs);
+  };
+  parallel_for(found.size(), threads, [&](std::size_t k) {
+    Pairs& out = found[k];
+    auto check = [&](const Box& a, const Box& b) {
+      const std::uint32_t f = a.info(), g = b.info();
+      if (f == g || slabs.of(std::max(a.min_coord(slabs.axis), b.min_coord(slabs.axis))) != k) return;
+      if (changed && (*changed)[g] && g < f) return;  // both changed: it comes up twice
+      if (!test.intersect(f, g)) return;
+      out.push_back(std::minmax(f, g));
+      if (out.size() >= 2 * max_pairs) keep_smallest(out);
+    };
+    std::vector<Box> boxes = slabs.count() == 1 ? all : in_slab(all, slabs, k);
     if (changed) {
-      // Pairs of unchanged triangles were checked before the union and cannot intersect.
-      std::vector<Box> moved;
-      for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t)
-        if ((*changed)[t]) moved.push_back(all[t]);
-      CGAL::box_intersection_d(moved.begin(), moved.end(), all.begin(), all.end(), check);
+      std::vector<Box> part = slabs.count() == 1 ? query : in_slab(query, slabs, k);
+      CGAL::box_intersection_d(part.begin(), part.end(), boxes.begin(), boxes.end(), check, kCutoff);
     } else {
-      CGAL::box_self_intersection_d(all.begin(), all.end(), check);
+      CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), check, kCutoff);
     }
-  } catch (const EnoughPairsFound&) {
-  }
-  std::sort(found.begin(), found.end());
-  return found;
+    keep_smallest(out);
+  });
+  Pairs pairs;
+  for (const auto& p : found) pairs.insert(pairs.end(), p.begin(), p.end());
+  keep_smallest(pairs);
+  return pairs;
 }
 
-void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed) {
-  if (const auto pairs = self_intersections(body.mesh, changed, 1); !pairs.empty()) {
+void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed, int threads) {
+  if (const auto pairs = self_intersections(body.mesh, changed, 1, threads); !pairs.empty()) {
     const auto& pair = pairs.front();
     fail(ErrorKind::Geometry, body.source + ": the surface intersects itself: facets " + std::to_string(body.mesh.facet[pair.first]) +
                                   " and " + std::to_string(body.mesh.facet[pair.second]) +

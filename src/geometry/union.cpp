@@ -195,8 +195,9 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     meshes[i] = detail::to_surface_mesh(bodies[i].mesh);
     bounds[i] = bounds_of(bodies[i].mesh);
   }
-  // Only bodies whose boxes meet can meet. One pair after the other (see validate_bodies in
-  // mesher.cpp: CGAL's box numbering is not thread-safe).
+  // Only bodies whose boxes meet can meet. One pair after the other: CGAL's default boxes
+  // (ID_EXPLICIT) are numbered by a global counter that threads would race on, and the heap
+  // layout before the union must not depend on scheduling (see validate_bodies in mesher.cpp).
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
   for (std::uint32_t i = 0; i < bodies.size(); ++i)
     for (std::uint32_t j = i + 1; j < bodies.size(); ++j)

@@ -108,6 +108,7 @@ TEST(SelfIntersections, RealMeshesGiveCgalsPairs) {
     if (!theirs) continue;
     const auto ours = geometry::self_intersections(b.mesh, nullptr, std::size_t(-1));
     EXPECT_EQ(ours, *theirs) << f;
+    for (int threads : {2, 3}) EXPECT_EQ(geometry::self_intersections(b.mesh, nullptr, std::size_t(-1), threads), ours) << f << ", " << threads << " threads";
     ++compared;
     with_pairs += !ours.empty();
   }
@@ -115,7 +116,8 @@ TEST(SelfIntersections, RealMeshesGiveCgalsPairs) {
   EXPECT_GE(with_pairs, 2);
 }
 
-// `changed` limits the pairs to those with a changed triangle, and max_pairs stops early.
+// `changed` limits the pairs to those with a changed triangle; max_pairs keeps the smallest, for
+// any thread count.
 TEST(SelfIntersections, ChangedTrianglesAndMaxPairs) {
   auto bodies = read_bodies({std::string(CUTCELL_CGAL_DATA) + "/bull.off"}, silent());
   Body& b = bodies.front();
@@ -127,8 +129,11 @@ TEST(SelfIntersections, ChangedTrianglesAndMaxPairs) {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> want;
   for (const auto& p : all)
     if (changed[p.first] || changed[p.second]) want.push_back(p);
-  EXPECT_EQ(geometry::self_intersections(b.mesh, &changed, std::size_t(-1)), want);
-  EXPECT_EQ(geometry::self_intersections(b.mesh, nullptr, 1).size(), 1u);
+  for (int threads : {1, 2, 3}) {
+    EXPECT_EQ(geometry::self_intersections(b.mesh, &changed, std::size_t(-1), threads), want) << threads << " threads";
+    const decltype(all) smallest(all.begin(), all.begin() + 2);
+    EXPECT_EQ(geometry::self_intersections(b.mesh, nullptr, 2, threads), smallest) << threads << " threads";
+  }
 }
 
 }  // namespace
