@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
-#include <sstream>
 
 namespace cutcell::io {
 namespace {
@@ -146,10 +146,21 @@ std::vector<TriangleSoup> read_stl(const std::string& path, const WarningSink& w
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(ErrorKind::BadInput, path + ": cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Large reads straight into the string (a stringstream copy took 20-40 ms for a 2.5 MB STL);
+  // the size is a hint only, so pipes and files that grow are read to their end as well.
+  std::error_code ec;
+  const auto hint = std::filesystem::file_size(path, ec);
+  std::string data(ec ? std::size_t(1) << 20 : std::size_t(hint) + 1, '\0');
+  std::size_t used = 0;
+  for (;;) {
+    in.read(data.data() + used, std::streamsize(data.size() - used));
+    used += std::size_t(in.gcount());
+    if (!in) break;
+    data.resize(2 * data.size());
+  }
   if (in.bad()) fail(ErrorKind::BadInput, path + ": read error");
-  return std::move(ss).str();
+  data.resize(used);
+  return data;
 }
 
 }  // namespace cutcell::io
