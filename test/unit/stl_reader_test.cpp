@@ -5,6 +5,12 @@
 #include "shapes.hpp"
 
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <sys/stat.h>
+#include <unistd.h>
 #include <iomanip>
 
 namespace cutcell::test {
@@ -46,6 +52,26 @@ std::string error_of(const std::string& bytes) {
     return e.what();
   }
   return "";
+}
+
+// read_file takes the file's size as a hint only: a pipe (size 0) longer than its first buffer is
+// read to its end, byte for byte, and so is a regular file.
+TEST(ReadFile, PipesAndFilesAreReadWhole) {
+  const auto dir = std::filesystem::temp_directory_path() / ("cutcell_read_file_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::string want(3 << 20, '\0');
+  for (std::size_t i = 0; i < want.size(); ++i) want[i] = char((i * 2654435761u) >> 13);
+  const std::string fifo = (dir / "model.stl").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::thread writer([&] { std::ofstream(fifo, std::ios::binary).write(want.data(), std::streamsize(want.size())); });
+  const std::string got = io::read_file(fifo);
+  writer.join();
+  EXPECT_EQ(got.size(), want.size());
+  EXPECT_TRUE(got == want);
+  const std::string file = (dir / "plain.stl").string();
+  std::ofstream(file, std::ios::binary).write(want.data(), std::streamsize(want.size()));
+  EXPECT_TRUE(io::read_file(file) == want);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(StlReader, AsciiAndBinaryOfTheSameModelGiveIdenticalResults) {
