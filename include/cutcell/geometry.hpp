@@ -41,7 +41,8 @@ struct UnionReport {
     std::string bodies;  // ids joined by '+'
     std::string method;  // corefinement or nef
     std::size_t triangles;
-    double exact_volume;  // of the exact (unrounded) union (interval bounds, width ~1e-16)
+    double exact_volume;  // of the exact (unrounded) union: the midpoint of rigorous interval bounds
+                          // (half-width 3e-12 of the volume on the casting set)
     // The input triangles (corners sorted), sorted: a triangle of the union found here was not
     // cut by the union.
     std::vector<std::array<Vec3, 3>> input_triangles;

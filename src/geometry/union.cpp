@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <map>
 #include <numeric>
+#include <tuple>
 
 namespace cutcell::geometry {
 namespace PMP = CGAL::Polygon_mesh_processing;
@@ -86,26 +87,38 @@ ExactMesh union_by_nef(const std::vector<const Body*>& group) {
   return out;
 }
 
-// Unions pairwise, as a balanced tree: the largest body (the part) takes part in log2(n)
-// corefinements instead of n - 1 (2.3 s -> 1.1 s on the casting set). On one thread, like every
-// CGAL call here (see validate_bodies in mesher.cpp).
+// Unions pairwise, the two smallest meshes first (Huffman's order): a corefinement costs about
+// the size of both inputs whether or not they meet, so the large bodies should take part in as few
+// as possible. On the casting set this does 0.64 of the work of a balanced tree in body order,
+// which itself had taken 2.3 s -> 1.1 s against unioning one body after the other. Ties go to the
+// earlier mesh, so the order is fixed by the input. On one thread, like every CGAL call here (see
+// validate_bodies in mesher.cpp).
 ExactMesh union_group(const std::vector<const Body*>& group, std::string& method) {
   try {
-    std::vector<ExactMesh> level;
-    for (const Body* b : group) level.push_back(to_exact(b->mesh));
-    while (level.size() > 1) {
-      std::vector<ExactMesh> next((level.size() + 1) / 2);
-      for (std::size_t k = 0; k < next.size(); ++k) {
-        if (2 * k + 1 == level.size()) {
-          next[k] = std::move(level[2 * k]);
-          continue;
-        }
-        if (!PMP::corefine_and_compute_union(level[2 * k], level[2 * k + 1], next[k])) throw std::runtime_error("non-manifold result");
-      }
-      level = std::move(next);
+    struct Part {
+      std::size_t triangles, order;
+      ExactMesh mesh;
+    };
+    std::vector<Part> parts;
+    for (const Body* b : group) parts.push_back({b->mesh.triangles.size(), parts.size(), to_exact(b->mesh)});
+    std::size_t next_order = parts.size();
+    auto smallest = [&] {
+      const auto it = std::min_element(parts.begin(), parts.end(), [](const Part& a, const Part& b) {
+        return std::tie(a.triangles, a.order) < std::tie(b.triangles, b.order);
+      });
+      Part p = std::move(*it);
+      parts.erase(it);
+      return p;
+    };
+    while (parts.size() > 1) {
+      Part a = smallest(), b = smallest();
+      Part u{0, next_order++, {}};
+      if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, u.mesh)) throw std::runtime_error("non-manifold result");
+      u.triangles = u.mesh.number_of_faces();
+      parts.push_back(std::move(u));
     }
     method = "corefinement";
-    return std::move(level.front());
+    return std::move(parts.front().mesh);
   } catch (const std::exception&) {
     // Contacts along edges or vertices give non-manifold results that corefinement refuses.
     method = "nef";
@@ -113,9 +126,11 @@ ExactMesh union_group(const std::vector<const Body*>& group, std::string& method
   }
 }
 
-// The union's volume from interval bounds of its exact points: rigorous to about 1e-16, without
-// an exact sum (CGAL's exact volume took longer than the union). Deterministic once to_rounded()
-// has made every point's interval tight.
+// The union's volume from interval bounds of its exact points, without an exact sum (CGAL's exact
+// volume took longer than the union): the midpoint of a rigorous interval whose half-width grows
+// with the number of facets (3e-12 of the volume on the casting set's 46,000 facets), so two
+// triangulations of the same union can differ in the last digits. Deterministic for one
+// triangulation once to_rounded() has made every point's interval tight.
 double interval_volume(const ExactMesh& sm) {
   using I = CGAL::Interval_nt<false>;
   typename I::Protector protect;
