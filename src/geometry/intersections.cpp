@@ -23,8 +23,9 @@ namespace cutcell::geometry {
 namespace {
 
 // A triangle's box whose id is the triangle's index: it survives the copies the algorithm makes of
-// its sequences (an address id would not: boxes as values then lose pairs, boxes behind pointers
-// were twice as slow here) and needs no global counter (CGAL's ID_EXPLICIT has one).
+// its sequences (an address id would not: boxes as values then lose pairs, and boxes behind
+// pointers validated the casting set in 0.22 s against 0.16 s) and needs no global counter
+// (CGAL's ID_EXPLICIT has one).
 class Box : public CGAL::Box_intersection_d::Box_d<double, 3, CGAL::Box_intersection_d::ID_NONE> {
  public:
   using ID = std::size_t;
