@@ -173,9 +173,6 @@ class PairTest {
   std::vector<Projection> projections_;
 };
 
-}  // namespace
-
-namespace {
 // Slabs across the longest side of the model for threads to work on side by side, bounded at
 // quantiles of the boxes' lower ends. A box is in every slab it overlaps, and a pair belongs to
 // the slab that holds the larger of its two lower ends (both boxes reach into it), so each pair
@@ -189,6 +186,7 @@ struct Slabs {
 
 Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n) {
   Slabs s;
+  if (n <= 1) return s;  // one slab: no bounds to find
   double lo[3], hi[3];
   for (int a = 0; a < 3; ++a) lo[a] = boxes.front().min_coord(a), hi[a] = boxes.front().max_coord(a);
   for (const Box& b : boxes)
