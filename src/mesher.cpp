@@ -88,13 +88,13 @@ double body_fraction_volume(const Grid& g, const mesh::Crossings& crossings, con
 }
 
 // Refuses a grid whose dense arrays would not fit in this machine's memory, before allocating:
-// per cell 1 byte type + 2 bytes body + what the writers add (grid.vti's 4-byte record index),
-// plus the line tables (3 offsets arrays of 8 bytes per line).
-void check_memory(const Grid& g, int writer_bytes_per_cell) {
+// per cell 1 byte type + 2 bytes body, plus the line tables (3 offsets arrays of 8 bytes per line).
+// The writers add nothing per cell: they stream the dense arrays row by row.
+void check_memory(const Grid& g) {
   const double cells = double(g.cell_count());
   double lines = 0;
   for (int d = 0; d < 3; ++d) lines += double(g.line_count(d));
-  const double need = (3 + writer_bytes_per_cell) * cells + 8 * lines;
+  const double need = 3 * cells + 8 * lines;
   const double have = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
   if (have > 0 && need > 0.8 * have) {
     char msg[256];
@@ -205,7 +205,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   GridRequest local = request;
   if (local.origin) *local.origin = *local.origin - r.frame;
   r.grid = make_grid(local, lo, hi);
-  check_memory(r.grid, settings.writer_bytes_per_cell);
+  check_memory(r.grid);
   check_disk(r.grid, settings.output_dir, settings.file_bytes_per_cell);
   const Grid& g = r.grid;
   r.type.assign(g.cell_count(), CellType::Outer);

@@ -24,8 +24,6 @@ struct MeshSettings {
   bool exact_recompute = true; // recompute the cells the fast path flags on the exact path
   Verify verify = Verify::None;
   double tolerance = 1e-9;     // for --verify-exact
-  // Bytes per cell the writers will add (grid.vti's record index), for the memory check.
-  int writer_bytes_per_cell = 4;
   // Where the files go and the bytes per cell of the dense ones (grid.vti 59, mesh.ccm 3): a grid
   // whose files cannot fit on that disk is refused before meshing, not after. Empty: no check.
   std::string output_dir;

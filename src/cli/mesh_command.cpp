@@ -112,7 +112,6 @@ int mesh_command(const std::vector<std::string>& args) {
   out.precision = int(parse_integer("precision", vm["precision"].as<std::string>(), 1));
   if (out.precision > 17) fail(ErrorKind::Usage, "--precision must be between 1 and 17");
   set_formats(vm["format"].as<std::string>(), out);
-  options.settings.writer_bytes_per_cell = out.grid_vti ? 4 : 0;
   options.settings.output_dir = out.dir;
   options.settings.file_bytes_per_cell = (out.grid_vti ? 59 : 0) + (out.mesh_ccm ? 3 : 0);
   const bool quiet = vm.count("quiet") > 0;
@@ -129,7 +128,7 @@ int mesh_command(const std::vector<std::string>& args) {
   MeshResult result = run_mesher(options, reporter);
   if (reporter.progress) reporter.progress("write");
   out.total_seconds = elapsed();
-  out.threads = options.settings.threads;
+  out.threads = result.threads;  // resolved: 0 would write the files one after another
   io::write_outputs(result, out);
   const double rel = (result.fraction_volume - result.mesh_volume) / result.mesh_volume;
   std::fprintf(stderr, "cutcell: %lld cells (%lld x %lld x %lld), %lld cut, %lld inner; volume: fractions %.12g vs mesh %.12g (rel. diff %.2e); %.2f s -> %s\n",

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <span>
 
 #include <sys/resource.h>
 
@@ -68,16 +69,42 @@ std::vector<RecordRef> records_in_cell_order(const MeshResult& r) {
   return refs;
 }
 
-std::string_view fixed(double v, int precision, char (&buf)[64]) {
-  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, precision);
-  return {buf, std::size_t(end - buf)};
-}
-
 std::string full(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
+
+// One text row built with to_chars: ostream's operator<< per number made cells.txt a third of
+// the time of all files at 16 million cells. Fractions are within [0, 1] up to rounding, so
+// a number takes at most 4 + precision characters; the line has room for far more.
+class TextLine {
+ public:
+  template <class Int>
+  TextLine& integer(Int v) {
+    p_ = std::to_chars(p_, end(), v).ptr;
+    return *this;
+  }
+  TextLine& fixed(double v, int precision) {
+    auto [p, ec] = std::to_chars(p_, end(), v, std::chars_format::fixed, precision);
+    if (ec != std::errc()) fail(ErrorKind::Internal, "cells.txt: a fraction out of range: " + full(v));
+    p_ = p;
+    return *this;
+  }
+  TextLine& put(char c) {
+    *p_++ = c;
+    return *this;
+  }
+  void write_to(Sink& s) {
+    s.bytes(buf_, std::size_t(p_ - buf_));
+    p_ = buf_;
+  }
+
+ private:
+  char* end() { return buf_ + sizeof buf_ - 1; }  // one left for the newline
+  char buf_[1024];
+  char* p_ = buf_;
+};
 
 void write_cells_txt(const MeshResult& r, const std::vector<RecordRef>& refs, int precision, std::ostream& o) {
   const Grid& g = r.grid;
@@ -87,14 +114,16 @@ void write_cells_txt(const MeshResult& r, const std::vector<RecordRef>& refs, in
   o << "Size of Voxel : " << full(g.spacing[0]) << " " << full(g.spacing[1]) << " " << full(g.spacing[2]) << "\n";
   o << "Number of Cast Voxel : " << (r.inner + r.cut) << "\n";
   o << "i j k stl a_xm a_xp a_ym a_yp a_zm a_zp vol\n";
+  Sink sink(o);
+  TextLine line;
   for (const auto& ref : refs) {
     if (r.type[ref.cell] != CellType::Cut || !ref.rec->cut) continue;
     const auto idx = g.cell_index(ref.cell);
-    o << idx[0] << " " << idx[1] << " " << idx[2] << " " << r.cells[ref.body_index].body;
-    char buf[64];
-    for (double a : ref.rec->af) o << ' ' << fixed(a, precision, buf);
-    o << ' ' << fixed(ref.rec->vf, precision, buf) << '\n';
+    line.integer(idx[0]).put(' ').integer(idx[1]).put(' ').integer(idx[2]).put(' ').integer(r.cells[ref.body_index].body);
+    for (double a : ref.rec->af) line.put(' ').fixed(a, precision);
+    line.put(' ').fixed(ref.rec->vf, precision).put('\n').write_to(sink);
   }
+  sink.flush();
 }
 
 // VTK XML with one appended raw block; `arrays` know their byte sizes before writing.
@@ -125,12 +154,78 @@ void write_appended(std::ostream& o, std::vector<AppendedArray>& arrays) {
   o << "\n  </AppendedData>\n</VTKFile>\n";
 }
 
+// Calls fn(first cell of the row, j, k) for every row of cells along x, in file order: whole rows
+// let the writers find neighbours without dividing cell ids.
+template <class Fn>
+void for_each_row(const Grid& g, Fn&& fn) {
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j) fn(std::uint64_t(g.cell_id(0, j, k)), j, k);
+}
+
+// The records (cells in increasing order) of one row of cells after another, for rows visited in
+// increasing order: a cursor that only moves forward, so the dense arrays need no per-cell index.
+class RowRecords {
+ public:
+  explicit RowRecords(const std::vector<CellFractions>& merged) : m_(merged) {}
+  std::span<const CellFractions> of(std::uint64_t first, std::uint64_t count) {
+    while (pos_ < m_.size() && std::uint64_t(m_[pos_].cell) < first) ++pos_;
+    std::size_t end = pos_;
+    while (end < m_.size() && std::uint64_t(m_[end].cell) < first + count) ++end;
+    return {m_.data() + pos_, end - pos_};
+  }
+
+ private:
+  const std::vector<CellFractions>& m_;
+  std::size_t pos_ = 0;
+};
+
+// Volume fractions of row (j, k), first cell c0: a record's value, else 1 inside and 0 outside.
+void volume_fractions_of_row(const MeshResult& r, RowRecords& records, std::uint64_t c0, std::vector<double>& row) {
+  for (std::size_t i = 0; i < row.size(); ++i) row[i] = r.type[c0 + i] == CellType::Inner ? 1.0 : 0.0;
+  for (const auto& rec : records.of(c0, row.size())) row[rec.cell - c0] = rec.vf;
+}
+
+// Cursors over the records of a row and of its four neighbour rows (y-, y+, z-, z+).
+struct NeighbourRows {
+  explicit NeighbourRows(const std::vector<CellFractions>& m) : own(m), ym(m), yp(m), zm(m), zp(m) {}
+  RowRecords own, ym, yp, zm, zp;
+};
+
+// The six area fractions (x-, x+, y-, y+, z-, z+) of row (j, k): a record's own values; a cell
+// without one takes, per face, the value of the record on its other side (a shared face has one
+// value), else the voxel rule (open between two inner cells, closed otherwise and at the walls).
+void area_fractions_of_row(const MeshResult& r, NeighbourRows& rows, std::uint64_t c0, std::int64_t j, std::int64_t k,
+                           std::vector<std::array<double, 6>>& row) {
+  const Grid& g = r.grid;
+  const std::uint64_t nx = row.size(), plane = nx * std::uint64_t(g.dims[1]);
+  const bool ym = j > 0, yp = j + 1 < g.dims[1], zm = k > 0, zp = k + 1 < g.dims[2];
+  auto inner = [&](std::uint64_t c) { return r.type[c] == CellType::Inner ? 1.0 : 0.0; };
+  for (std::uint64_t i = 0; i < nx; ++i) {
+    const std::uint64_t c = c0 + i;
+    auto& af = row[i];
+    if (r.type[c] != CellType::Inner) {
+      af = {};
+      continue;
+    }
+    af = {i > 0 ? inner(c - 1) : 0.0, i + 1 < nx ? inner(c + 1) : 0.0, ym ? inner(c - nx) : 0.0,
+          yp ? inner(c + nx) : 0.0, zm ? inner(c - plane) : 0.0, zp ? inner(c + plane) : 0.0};
+  }
+  const auto own = rows.own.of(c0, nx);
+  for (const auto& rec : own) {
+    const std::uint64_t i = rec.cell - c0;
+    if (i > 0) row[i - 1][1] = rec.af[0];
+    if (i + 1 < nx) row[i + 1][0] = rec.af[1];
+  }
+  if (ym) for (const auto& rec : rows.ym.of(c0 - nx, nx)) row[rec.cell - (c0 - nx)][2] = rec.af[3];
+  if (yp) for (const auto& rec : rows.yp.of(c0 + nx, nx)) row[rec.cell - (c0 + nx)][3] = rec.af[2];
+  if (zm) for (const auto& rec : rows.zm.of(c0 - plane, nx)) row[rec.cell - (c0 - plane)][4] = rec.af[5];
+  if (zp) for (const auto& rec : rows.zp.of(c0 + plane, nx)) row[rec.cell - (c0 + plane)][5] = rec.af[4];
+  for (const auto& rec : own) row[rec.cell - c0] = rec.af;  // last: a record keeps its own values
+}
+
 void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merged, std::ostream& o) {
   const Grid& g = r.grid;
   const std::uint64_t n = g.cell_count();
-  // Record index per cell, for the fractions of cut cells and of the faces they share.
-  auto record_of = std::make_shared<std::vector<std::int32_t>>(n, -1);
-  for (std::size_t i = 0; i < merged.size(); ++i) (*record_of)[merged[i].cell] = std::int32_t(i);
   std::vector<AppendedArray> arrays;
   arrays.push_back({"        <DataArray type=\"UInt8\" Name=\"type\" NumberOfComponents=\"1\"", n, [&](Sink& s) {
                       s.bytes(r.type.data(), n);
@@ -138,37 +233,21 @@ void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merge
   arrays.push_back({"        <DataArray type=\"UInt16\" Name=\"body\" NumberOfComponents=\"1\"", 2 * n, [&](Sink& s) {
                       s.bytes(r.body.data(), 2 * n);
                     }});
-  arrays.push_back({"        <DataArray type=\"Float64\" Name=\"volume_fraction\" NumberOfComponents=\"1\"", 8 * n,
-                    [&, record_of](Sink& s) {
-                      for (std::uint64_t c = 0; c < n; ++c) {
-                        const auto ri = (*record_of)[c];
-                        double vf = ri >= 0 ? merged[ri].vf : (r.type[c] == CellType::Inner ? 1.0 : 0.0);
-                        put(s, vf);
-                      }
+  arrays.push_back({"        <DataArray type=\"Float64\" Name=\"volume_fraction\" NumberOfComponents=\"1\"", 8 * n, [&](Sink& s) {
+                      RowRecords records(merged);
+                      std::vector<double> row(std::size_t(g.dims[0]));
+                      for_each_row(g, [&](std::uint64_t c0, std::int64_t, std::int64_t) {
+                        volume_fractions_of_row(r, records, c0, row);
+                        s.bytes(row.data(), 8 * row.size());
+                      });
                     }});
-  const std::array<std::int64_t, 3> stride{1, g.dims[0], g.dims[0] * g.dims[1]};
-  arrays.push_back({"        <DataArray type=\"Float64\" Name=\"area_fraction\" NumberOfComponents=\"6\"", 48 * n,
-                    [&, record_of, stride](Sink& s) {
-                      for (std::uint64_t c = 0; c < n; ++c) {
-                        const auto ri = (*record_of)[c];
-                        if (ri >= 0) {
-                          put(s, merged[ri].af);
-                          continue;
-                        }
-                        const auto idx = g.cell_index(CellId(c));
-                        const bool in = r.type[c] == CellType::Inner;
-                        std::array<double, 6> af{};
-                        for (int d = 0; d < 6; ++d) {
-                          const int a = d / 2, side = d % 2 ? 1 : -1;
-                          const std::int64_t ni = idx[a] + side;
-                          if (ni >= 0 && ni < g.dims[a]) {
-                            const std::uint64_t nc = c + side * stride[a];
-                            const auto nr = (*record_of)[nc];
-                            af[d] = nr >= 0 ? merged[nr].af[d ^ 1] : mesh::voxel_face_fraction(in, r.type[nc] == CellType::Inner);
-                          }
-                        }
-                        put(s, af);
-                      }
+  arrays.push_back({"        <DataArray type=\"Float64\" Name=\"area_fraction\" NumberOfComponents=\"6\"", 48 * n, [&](Sink& s) {
+                      NeighbourRows rows(merged);
+                      std::vector<std::array<double, 6>> row(std::size_t(g.dims[0]));
+                      for_each_row(g, [&](std::uint64_t c0, std::int64_t j, std::int64_t k) {
+                        area_fractions_of_row(r, rows, c0, j, k, row);
+                        s.bytes(row.data(), 48 * row.size());
+                      });
                     }});
   std::vector<std::string> elements;
   offsets_into(arrays, elements);
@@ -383,7 +462,7 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   writers.push_back({"summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, names, o); }});
   std::vector<std::unique_ptr<AtomicFile>> files;
   for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name));
-  parallel_for(writers.size(), options.threads, [&](std::size_t k) {
+  parallel_for(writers.size(), resolve_threads(options.threads), [&](std::size_t k) {
     guarded(dir / writers[k].first, [&] {
       writers[k].second(files[k]->stream());
       files[k]->finish();

@@ -139,6 +139,58 @@ class Cli(unittest.TestCase):
         cut_vf = sum(r[3] for r in ccm["records"] if ccm["types"][r[0]] == 1)
         self.assertAlmostEqual((cut_vf + s["counts"]["inner"]) * cellvol / vol, 1.0, delta=1e-12)
 
+    def assert_grid_vti_follows_the_records(self, out):
+        """grid.vti's dense fractions against mesh.ccm: a cell with records has their sums; a cell
+        without has 1/0 by its type and, per face, the value of the record across it, else the
+        voxel rule; a face shared by two cells has one value."""
+        s = json.loads(slurp(os.path.join(out, "summary.json")))
+        nx, ny, nz = s["grid"]["dims"]
+        n = nx * ny * nz
+        _, arr = read_vtk_appended(os.path.join(out, "grid.vti"))
+        vf = struct.unpack("<%dd" % n, arr["volume_fraction"])
+        af = struct.unpack("<%dd" % (6 * n), arr["area_fraction"])
+        types = arr["type"]
+        ccm = read_ccm(os.path.join(out, "mesh.ccm"))
+        self.assertEqual(types, ccm["types"])
+        merged = {}
+        for cell, _, _, rvf, raf, _, _ in ccm["records"]:  # (cell, body) order, as the writer sums
+            m = merged.setdefault(cell, [0.0, [0.0] * 6])
+            m[0] += rvf
+            m[1] = [x + y for x, y in zip(m[1], raf)]
+        self.assertTrue(merged)
+        stride = (1, nx, nx * ny)
+        for c in range(n):
+            idx = (c % nx, (c // nx) % ny, c // (nx * ny))
+            if c in merged:
+                self.assertEqual(vf[c], merged[c][0], c)
+                self.assertEqual(list(af[6 * c: 6 * c + 6]), merged[c][1], c)
+            else:
+                self.assertEqual(vf[c], 1.0 if types[c] == 2 else 0.0, c)
+            for d in range(6):
+                a, up = d // 2, d % 2
+                inside = 0 <= idx[a] + (1 if up else -1) < s["grid"]["dims"][a]
+                if not inside:
+                    if c not in merged:
+                        self.assertEqual(af[6 * c + d], 0.0, (c, d))
+                    continue
+                nc = c + stride[a] if up else c - stride[a]
+                self.assertEqual(af[6 * c + d], af[6 * nc + (d ^ 1)], ("shared face", c, d))
+                if c not in merged and nc not in merged:
+                    self.assertEqual(af[6 * c + d], 1.0 if types[c] == 2 and types[nc] == 2 else 0.0, (c, d))
+
+    def test_grid_vti_fractions_follow_the_records(self):
+        a = os.path.join(MODELS, "cube.stl")
+        b = os.path.join(self.tmp, "near.stl")
+        # a second cube 0.03 away: with --no-union some cells hold both bodies' records
+        spit(b, re.sub(r"vertex (\S+)", lambda m: "vertex %r" % (float(m.group(1)) + 1.03), slurp(a)))
+        cases = [[os.path.join(MODELS, "sphere_32.stl"), "--cells", "20000"], [os.path.join(MODELS, "box_rotated.stl"), "--cells", "6000"],
+                 [a, b, "--no-union", "--cells", "9000"]]
+        for k, args in enumerate(cases):
+            out = os.path.join(self.tmp, "g%d" % k)
+            rc, _, err = run("mesh", *args, "--format", "vti,ccm", "-o", out, "-q")
+            self.assertEqual(rc, 0, err)
+            self.assert_grid_vti_follows_the_records(out)
+
     def test_format_writes_only_the_chosen_files(self):
         out = os.path.join(self.tmp, "f")
         rc, _, err = run("mesh", os.path.join(MODELS, "sphere_32.stl"), "--cells", "5000", "--format", "ccm,cells", "-o", out, "-q")
