@@ -57,6 +57,8 @@ class ShapeMapper {
   const io::CcmMesh& mesh_;
   AsmOptions options_;
   std::vector<double> open_;
+  std::vector<CellId> open_cells_;        // cells of the part (open volume > 0), in id order
+  std::vector<std::size_t> layer_start_;  // per cell layer k: its first entry in open_cells_ (nz + 1 entries)
   std::vector<std::int32_t> faces_of_;   // per cell: index into cell_faces_, or -1
   std::vector<CellFaces> cell_faces_;
   std::vector<std::uint32_t> faces_;     // body face ids, grouped by cell

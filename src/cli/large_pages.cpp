@@ -14,15 +14,38 @@
 #include "cli/commands.hpp"
 
 #include <malloc.h>
+#include <sys/mman.h>
+
+#include <cstdint>
+#include <cstdlib>
+
+namespace {
+constexpr std::uintptr_t kHugePage = std::uintptr_t(2) << 20;
+
+void advise_huge_pages(void* p, std::size_t n) {
+  const auto begin = (reinterpret_cast<std::uintptr_t>(p) + kHugePage - 1) & ~(kHugePage - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(p) + n) & ~(kHugePage - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a refusal leaves plain pages
+}
+}  // namespace
 
 // ASM maps step after step with the same buffer sizes; glibc hands blocks above its mmap
 // threshold back to the kernel when freed, and trims the heap top above 128 KiB, so every step
 // faulted in (and the kernel zeroed) fresh pages: 15-17 ms a step at 129,500 cells, 9.5 ms with
 // freed blocks kept for the next step (peak memory 164 -> 191 MB). Not used by `mesh`: one pass,
 // where retained blocks would only raise the peak.
+// The first step still faulted in its many small buffers (945 faults, 14 ms against 4-7 ms for
+// the next steps): 30 MiB at the heap top are marked for huge pages and freed again, so they stay
+// in the heap and the small blocks cut from them fault once per 2 MiB (237 faults, 6-7.5 ms; the
+// rest are the worker threads' own malloc arenas, which one shared arena would serialise).
 void cutcell::cli::reuse_freed_memory() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest; bigger blocks are still mapped
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  constexpr std::size_t kArena = 30 << 20;  // below the mmap threshold: from the heap itself
+  if (void* p = std::malloc(kArena)) {
+    advise_huge_pages(p, kArena);
+    std::free(p);
+  }
 }
 
 // The replacement operator new is left out of sanitizer builds: their allocators check new/delete
@@ -36,14 +59,7 @@ void cutcell::cli::reuse_freed_memory() {
 #include <new>
 
 namespace {
-constexpr std::uintptr_t kHugePage = std::uintptr_t(2) << 20;
 constexpr std::size_t kLargeBlock = kHugePage;
-
-void advise_huge_pages(void* p, std::size_t n) {
-  const auto begin = (reinterpret_cast<std::uintptr_t>(p) + kHugePage - 1) & ~(kHugePage - 1);
-  const auto end = (reinterpret_cast<std::uintptr_t>(p) + n) & ~(kHugePage - 1);
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a refusal leaves plain pages
-}
 
 void* allocate(std::size_t n) {
   void* p = std::malloc(n ? n : 1);

@@ -118,6 +118,15 @@ struct CellSurface {
 
 ShapeMapper::ShapeMapper(const io::CcmMesh& mesh, AsmOptions options) : mesh_(mesh), options_(options) {
   open_ = mesh.open_fraction();
+  const Grid& g = mesh.grid;
+  layer_start_.assign(std::size_t(g.dims[2]) + 1, 0);
+  for (CellId c = 0; c < g.cell_count(); ++c)
+    if (open_[c] > 0) open_cells_.push_back(c);
+  for (std::int64_t k = 0, e = 0; k <= g.dims[2]; ++k) {
+    const CellId layer_end = g.cell_id(0, 0, k);
+    while (e < std::int64_t(open_cells_.size()) && open_cells_[e] < layer_end) ++e;
+    layer_start_[k] = std::size_t(e);
+  }
   faces_of_.assign(mesh.grid.cell_count(), -1);
   for (const auto& r : mesh.records) {
     if (r.face_count == 0) continue;
@@ -141,25 +150,30 @@ ShapeMapper::ShapeMapper(const io::CcmMesh& mesh, AsmOptions options) : mesh_(me
 void ShapeMapper::node_field(const std::vector<float>& fill, std::vector<float>& nodes) const {
   const Grid& g = mesh_.grid;
   const std::int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
-  nodes.assign((nx + 1) * (ny + 1) * (nz + 1), 0.0f);
+  const std::size_t layer = std::size_t((nx + 1) * (ny + 1));
+  nodes.assign(layer * std::size_t(nz + 1), 0.0f);
+  std::vector<float> weights(nodes.size(), 0.0f);
   const bool by_volume = options_.average == NodeAverage::Volume;
-  // Each node gathers from its up to eight cells in a fixed order (parallel over node layers).
-  parallel_for(std::size_t(nz + 1), resolve_threads(options_.threads), [&](std::size_t layer) {
-    const std::int64_t k = std::int64_t(layer);
-    for (std::int64_t j = 0; j <= ny; ++j)
-      for (std::int64_t i = 0; i <= nx; ++i) {
-        float sum = 0, weight = 0;
-        for (std::int64_t c2 = std::max<std::int64_t>(k - 1, 0); c2 <= std::min(k, nz - 1); ++c2)
-          for (std::int64_t c1 = std::max<std::int64_t>(j - 1, 0); c1 <= std::min(j, ny - 1); ++c1)
-            for (std::int64_t c0 = std::max<std::int64_t>(i - 1, 0); c0 <= std::min(i, nx - 1); ++c0) {
-              const CellId c = g.cell_id(c0, c1, c2);
-              if (open_[c] <= 0) continue;  // only cells of the part speak for a node
-              const float w = by_volume ? float(open_[c]) : 1.0f;
-              sum += w * fill[c];
-              weight += w;
-            }
-        nodes[i + (nx + 1) * (j + (ny + 1) * k)] = weight > 0 ? sum / weight : 0.0f;
+  // Only cells of the part speak for a node. Each node layer k takes the part's cells of layers
+  // k - 1 and k in id order, so every node adds its up to eight cells in the same order for any
+  // thread count; only the part's cells are visited.
+  parallel_for(std::size_t(nz + 1), resolve_threads(options_.threads), [&](std::size_t k) {
+    float* sum = nodes.data() + k * layer;
+    float* weight = weights.data() + k * layer;
+    for (std::size_t cl = k > 0 ? k - 1 : 0; cl <= std::min(k, std::size_t(nz - 1)); ++cl)
+      for (std::size_t e = layer_start_[cl]; e < layer_start_[cl + 1]; ++e) {
+        const CellId c = open_cells_[e];
+        const std::int64_t i = c % nx, j = (c / nx) % ny;
+        const float w = by_volume ? float(open_[c]) : 1.0f;
+        const float v = w * fill[c];
+        for (std::int64_t dj = 0; dj < 2; ++dj)
+          for (std::int64_t di = 0; di < 2; ++di) {
+            const std::size_t n = std::size_t(i + di + (nx + 1) * (j + dj));
+            sum[n] += v;
+            weight[n] += w;
+          }
       }
+    for (std::size_t n = 0; n < layer; ++n) sum[n] = weight[n] > 0 ? sum[n] / weight[n] : 0.0f;
   });
 }
 
@@ -173,11 +187,10 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   const float iso = float(options_.iso);
   const double h_min = std::min({g.spacing[0], g.spacing[1], g.spacing[2]});
   auto node_id = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return i + (nx + 1) * (j + (ny + 1) * k); };
-  // Cells in chunks, each chunk with its own output, merged in chunk order: the surface is the
-  // same for any number of threads.
-  // Small chunks: the free surface lives in a few layers of cells, so big chunks would leave
-  // one thread with all the work.
-  const auto bounds = chunk_bounds(std::size_t(g.cell_count()), 1 << 10);
+  // The part's cells in chunks, each chunk with its own output, merged in chunk order: the
+  // surface is the same for any number of threads. Small chunks: the free surface lives in a few
+  // layers of cells, so big chunks would leave one thread with all the work.
+  const auto bounds = chunk_bounds(open_cells_.size(), 256);
   std::vector<AsmSurface> parts(bounds.size() - 1);
   parallel_for(parts.size(), resolve_threads(options_.threads), [&](std::size_t chunk) {
   AsmSurface& out = parts[chunk];
@@ -191,8 +204,8 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   std::vector<Plane> face_planes, free_planes;
   std::vector<double> face_distance;
   CellSurface cs;
-  for (CellId c = CellId(bounds[chunk]); c < CellId(bounds[chunk + 1]); ++c) {
-    if (open_[c] <= 0) continue;
+  for (std::size_t e = bounds[chunk]; e < bounds[chunk + 1]; ++e) {
+    const CellId c = open_cells_[e];
     const auto idx = g.cell_index(c);
     std::int64_t nid[8];
     float val[8];
@@ -301,6 +314,10 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       return best;
     };
     auto inside_solid = [&](const Vec3& p) {
+      // The answer is the side of one face's plane: where all faces agree, no search is needed.
+      bool behind = false, in_front = false;
+      for (std::size_t f = 0; f < face_count; ++f) (face_planes[f].at(p) <= 0 ? behind : in_front) = true;
+      if (behind != in_front) return behind;
       double dist;
       return face_planes[nearest(p, dist)].at(p) <= 0;
     };
@@ -310,10 +327,12 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       const Poly& t = cs.free[k];
       tmp = t;
       free_planes.push_back(plane_of(t));
+      Plane tmp_plane = free_planes.back();  // of tmp as it is: recomputed only when clipped
       for (std::size_t f = 0; f < face_count && !tmp.empty(); ++f)
-        if (polygons_intersect(tmp, plane_of(tmp), faces[f], face_planes[f])) {
+        if (polygons_intersect(tmp, tmp_plane, faces[f], face_planes[f])) {
           clip(tmp, face_planes[f], tmp2);
           tmp.swap(tmp2);
+          if (!tmp.empty()) tmp_plane = plane_of(tmp);
         }
       if (tmp.empty() || !inside_solid(centroid(tmp))) continue;
       for (const auto& q : tmp) {
@@ -327,10 +346,12 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
     // (body faces, free surface) -> wetted wall on the fluid side
     for (std::size_t f = 0; f < face_count; ++f) {
       tmp = faces[f];
+      Plane tmp_plane = plane_of(tmp);
       for (std::size_t m = 0; m < free_count && !tmp.empty(); ++m)
-        if (polygons_intersect(tmp, plane_of(tmp), cs.free[m], free_planes[m])) {
+        if (polygons_intersect(tmp, tmp_plane, cs.free[m], free_planes[m])) {
           clip(tmp, free_planes[m], tmp2);
           tmp.swap(tmp2);
+          if (!tmp.empty()) tmp_plane = plane_of(tmp);
         }
       if (!tmp.empty() && fluid_at(centroid(tmp))) emit(tmp, SurfacePart::WettedWall);
     }

@@ -88,6 +88,32 @@ TEST_P(Post, ShapeMappingBoundsTheFluidWithinOnePercent) {
   EXPECT_GT(wall, 0u);
 }
 
+TEST_P(Post, ShapeMappingIsTheSameForAnyThreadCount) {
+  const auto c = post_cases()[GetParam()];
+  const auto m = mesh_to_ccm(c.mesh, 129500, c.name);
+  const auto fill = post::LevelFiller(m.ccm, 2).at_level(c.level).fill;
+  for (const auto average : {post::NodeAverage::Cells, post::NodeAverage::Volume}) {
+    auto mapped = [&](int threads) {
+      post::AsmOptions options;
+      options.average = average;
+      options.threads = threads;
+      return post::ShapeMapper(m.ccm, options).map(fill).flattened();
+    };
+    const auto one = mapped(1);
+    ASSERT_GT(one.polygons.size(), 0u);
+    for (int threads : {2, 3}) {
+      const auto many = mapped(threads);
+      ASSERT_EQ(many.polygons.size(), one.polygons.size()) << threads << " threads";
+      ASSERT_EQ(many.points.size(), one.points.size()) << threads << " threads";
+      EXPECT_TRUE(many.points == one.points) << threads << " threads: the points differ";
+      for (std::size_t k = 0; k < one.polygons.size(); ++k) {
+        ASSERT_EQ(many.polygons[k].part, one.polygons[k].part) << k;
+        ASSERT_EQ(many.polygons[k].count, one.polygons[k].count) << k;
+      }
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Shapes, Post, ::testing::Range(0, int(post_cases().size())),
                          [](const auto& info) { return post_cases()[info.param].name; });
 
