@@ -261,13 +261,12 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
     }
     const auto& cf = cell_faces_[fi];
     auto fluid_at = [&](const Vec3& p) {
+      double t[3];
+      for (int a = 0; a < 3; ++a) t[a] = (p[a] - g.plane[a][idx[a]]) / g.spacing[a];
       double v = 0;
       for (int corner = 0; corner < 8; ++corner) {
         double w = 1;
-        for (int a = 0; a < 3; ++a) {
-          const double t = (p[a] - g.plane[a][idx[a]]) / g.spacing[a];
-          w *= (corner >> a & 1) ? t : 1 - t;
-        }
+        for (int a = 0; a < 3; ++a) w *= (corner >> a & 1) ? t[a] : 1 - t[a];
         v += w * val[corner];
       }
       return v >= iso;
