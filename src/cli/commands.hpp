@@ -11,4 +11,8 @@ int asm_command(const std::vector<std::string>& args);
 // Keeps freed memory in malloc's heap for the next allocations instead of giving it back to the
 // kernel (src/cli/large_pages.cpp says why); for commands that repeat the same work per step.
 void reuse_freed_memory();
+
+// Starts the process again with glibc's huge-page heaps switched on, unless they are set either
+// way already (src/cli/large_pages.cpp says why); returns only when no restart happened.
+void restart_with_huge_page_heap(char** argv);
 }  // namespace cutcell::cli

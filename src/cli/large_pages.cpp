@@ -1,4 +1,5 @@
-// The CLI's allocator policy: huge pages for large blocks, and (for ASM) freed memory kept for reuse.
+// The CLI's allocator policy: huge pages for malloc's heaps and for large blocks, and (for ASM)
+// freed memory kept for reuse.
 //
 // Why: on the virtual machines this runs on, a first touch of a 4 KiB page costs about 10 us, and
 // a 16-million-cell run touches about 1 GB: 260,000 faults, more system time than the meshing
@@ -14,38 +15,44 @@
 #include "cli/commands.hpp"
 
 #include <malloc.h>
-#include <sys/mman.h>
+#include <unistd.h>
 
-#include <cstdint>
 #include <cstdlib>
-
-namespace {
-constexpr std::uintptr_t kHugePage = std::uintptr_t(2) << 20;
-
-void advise_huge_pages(void* p, std::size_t n) {
-  const auto begin = (reinterpret_cast<std::uintptr_t>(p) + kHugePage - 1) & ~(kHugePage - 1);
-  const auto end = (reinterpret_cast<std::uintptr_t>(p) + n) & ~(kHugePage - 1);
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a refusal leaves plain pages
-}
-}  // namespace
+#include <cstring>
+#include <string>
 
 // ASM maps step after step with the same buffer sizes; glibc hands blocks above its mmap
 // threshold back to the kernel when freed, and trims the heap top above 128 KiB, so every step
 // faulted in (and the kernel zeroed) fresh pages: 15-17 ms a step at 129,500 cells, 9.5 ms with
 // freed blocks kept for the next step (peak memory 164 -> 191 MB). Not used by `mesh`: one pass,
 // where retained blocks would only raise the peak.
-// The first step still faulted in its many small buffers (945 faults, 14 ms against 4-7 ms for
-// the next steps): 30 MiB at the heap top are marked for huge pages and freed again, so they stay
-// in the heap and the small blocks cut from them fault once per 2 MiB (237 faults, 6-7.5 ms; the
-// rest are the worker threads' own malloc arenas, which one shared arena would serialise).
+// The first step's many small buffers fault in less since the heaps use huge pages (below).
 void cutcell::cli::reuse_freed_memory() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest; bigger blocks are still mapped
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  constexpr std::size_t kArena = 30 << 20;  // below the mmap threshold: from the heap itself
-  if (void* p = std::malloc(kArena)) {
-    advise_huge_pages(p, kArena);
-    std::free(p);
-  }
+}
+
+// glibc's malloc can ask for huge pages for its own heaps (the tunable glibc.malloc.hugetlb=1):
+// that covers what the advice below cannot, the small blocks and the worker threads' arenas.
+// Pulley at 3.5 million cells on one thread: 38,400 -> 11,600 page faults, 1.22 -> 0.91 s CPU;
+// 16 million cells on two threads, A/B in one loop: wall 10-25% lower. Tunables are read only
+// when a process starts, so the CLI starts itself once more with the tunable added. A user's own
+// setting of it (glibc.malloc.hugetlb=0, say) is left alone, and where the restart is impossible
+// (no /proc) the run goes on as it is. The union's triangulation does not change (checked on the
+// casting set, 1 and 2 threads, with and without).
+void cutcell::cli::restart_with_huge_page_heap(char** argv) {
+#if !defined(__SANITIZE_ADDRESS__) && !defined(CUTCELL_NO_LARGE_PAGES)
+  const char* before = std::getenv("GLIBC_TUNABLES");
+  if (before && std::strstr(before, "glibc.malloc.hugetlb")) return;  // set already: by us or by the user
+  const std::string saved = before ? before : "";
+  const std::string value = saved.empty() ? "glibc.malloc.hugetlb=1" : saved + ":glibc.malloc.hugetlb=1";
+  if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
+  if (before) ::setenv("GLIBC_TUNABLES", saved.c_str(), 1);  // not restarted: as before
+  else ::unsetenv("GLIBC_TUNABLES");
+#else
+  (void)argv;
+#endif
 }
 
 // The replacement operator new is left out of sanitizer builds: their allocators check new/delete
@@ -59,7 +66,14 @@ void cutcell::cli::reuse_freed_memory() {
 #include <new>
 
 namespace {
+constexpr std::uintptr_t kHugePage = std::uintptr_t(2) << 20;
 constexpr std::size_t kLargeBlock = kHugePage;
+
+void advise_huge_pages(void* p, std::size_t n) {
+  const auto begin = (reinterpret_cast<std::uintptr_t>(p) + kHugePage - 1) & ~(kHugePage - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(p) + n) & ~(kHugePage - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a refusal leaves plain pages
+}
 
 void* allocate(std::size_t n) {
   void* p = std::malloc(n ? n : 1);

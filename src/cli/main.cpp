@@ -6,6 +6,8 @@
 #include <boost/program_options/errors.hpp>
 
 #include <iostream>
+#include <string>
+#include <vector>
 
 namespace {
 constexpr const char* kUsage =
@@ -23,6 +25,7 @@ constexpr const char* kUsage =
 }
 
 int main(int argc, char** argv) {
+  cutcell::cli::restart_with_huge_page_heap(argv);
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     std::cout << kUsage;

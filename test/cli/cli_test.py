@@ -30,8 +30,8 @@ def spit(path, content):
         f.write(content)
 
 
-def run(*args):
-    p = subprocess.run([BIN, *args], capture_output=True, text=True, timeout=300)
+def run(*args, env=None):
+    p = subprocess.run([BIN, *args], capture_output=True, text=True, timeout=300, env=env)
     return p.returncode, p.stdout, p.stderr
 
 
@@ -206,14 +206,18 @@ class Cli(unittest.TestCase):
         # A process-level check: CGAL's corefinement breaks ties by heap addresses, so the union's
         # triangulation is only reproducible from the same start (a fresh run), which the mesher
         # keeps by doing all CGAL work on one thread before anything runs side by side.
+        # The CLI restarts itself with glibc's huge-page heaps (src/cli/large_pages.cpp); a user's
+        # own setting of the tunable stops that, and the plain heap must give the same union.
         bodies = sorted(glob.glob(os.path.join(MODELS, "casting", "*.stl")))
+        plain_heap = dict(os.environ, GLIBC_TUNABLES="glibc.malloc.hugetlb=0")
         outputs = []
-        for threads in ("1", "2"):
-            out = os.path.join(self.tmp, "t" + threads)
-            rc, _, err = run("mesh", *bodies, "--cells", "20000", "--threads", threads, "--format", "ccm", "-o", out, "-q")
+        for threads, env in (("1", None), ("2", None), ("2", plain_heap)):
+            out = os.path.join(self.tmp, "t%s%d" % (threads, len(outputs)))
+            rc, _, err = run("mesh", *bodies, "--cells", "20000", "--threads", threads, "--format", "ccm", "-o", out, "-q", env=env)
             self.assertEqual(rc, 0, err)
             outputs.append(open(os.path.join(out, "mesh.ccm"), "rb").read())
         self.assertEqual(outputs[0], outputs[1])
+        self.assertEqual(outputs[0], outputs[2])
 
     def test_explicit_grid(self):
         out = os.path.join(self.tmp, "o")
