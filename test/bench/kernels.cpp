@@ -9,6 +9,7 @@
 #include <cutcell/writers.hpp>
 
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 
 #include <filesystem>
 
@@ -75,6 +76,11 @@ void BM_ShapeMappingStep(benchmark::State& state) {
     io::write_outputs(r, {dir.string(), 6, 0});
     m = io::read_ccm((dir / "mesh.ccm").string());
   }
+  // As `cutcell asm` does (src/cli/large_pages.cpp): freed blocks stay in the heap for the next
+  // step. Without it every step faulted in fresh pages, which after a run that wrote gigabytes of
+  // files (the page cache full) took 189-274 ms a step at 3.5 million cells instead of 51-53.
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
   const auto fill = post::LevelFiller(m, 2).at_level(0.0).fill;
   post::AsmOptions options;
   options.check_containment = false;
