@@ -16,15 +16,24 @@ AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)
 AtomicFile::~AtomicFile() {
   if (!committed_) {
     std::error_code ec;
+    out_.exceptions(std::ios::goodbit);  // a failed stream's close would throw: not from a destructor
     out_.close();
     std::filesystem::remove(temp_, ec);
   }
 }
 
+void AtomicFile::fail_write() const {
+  fail(ErrorKind::BadInput, target_.string() + ": write failed (disk full?); earlier outputs are left as they were");
+}
+
 void AtomicFile::finish() {
-  out_.flush();
-  out_.close();
-  if (out_.fail()) fail(ErrorKind::BadInput, target_.string() + ": write failed (disk full?)");
+  try {
+    out_.flush();
+    out_.close();
+  } catch (const std::ios_base::failure&) {
+    fail_write();
+  }
+  if (out_.fail()) fail_write();
   finished_ = true;
 }
 

@@ -16,10 +16,22 @@ class AtomicFile {
   std::ofstream& stream() { return out_; }
   // Flushes and closes the temporary file; throws if anything failed to be written.
   void finish();
+  // write(stream), then finish(): a stream failure on the way (disk full, quota, file size limit)
+  // becomes one clear error naming the file.
+  template <class Writer>
+  void write(Writer&& writer) {
+    try {
+      writer(out_);
+    } catch (const std::ios_base::failure&) {
+      fail_write();
+    }
+    finish();
+  }
   // Renames the finished temporary file over the target.
   void commit();
 
  private:
+  [[noreturn]] void fail_write() const;
   std::filesystem::path target_, temp_;
   std::ofstream out_;
   bool finished_ = false, committed_ = false;

@@ -23,10 +23,9 @@ class Sink {
  public:
   explicit Sink(std::ostream& o) : o_(o), buf_(std::make_unique_for_overwrite<char[]>(kSize)) {}
   Sink(const Sink&) = delete;
-  // Flushing may throw (disk full): done explicitly by the writers, never while unwinding.
-  ~Sink() {
-    if (std::uncaught_exceptions() == 0) flush();
-  }
+  // Flushing may throw (disk full), and a destructor must not (it would end the program before
+  // the error could be reported and the temporary files removed): every writer calls flush()
+  // itself, and what is left in the buffer of a failed writer is dropped with it.
   void bytes(const void* p, std::size_t n) {
     if (used_ + n > kSize) flush();
     if (n >= kSize) {
@@ -150,6 +149,7 @@ void write_appended(std::ostream& o, std::vector<AppendedArray>& arrays) {
       put(sink, a.bytes);
       a.write(sink);
     }
+    sink.flush();
   }
   o << "\n  </AppendedData>\n</VTKFile>\n";
 }
@@ -358,6 +358,7 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
     }
   for (const auto& bc : r.cells)
     for (const auto& p : bc.points) put(o, p + r.frame);
+  o.flush();
 }
 
 // File and solid names come from the user's files: quotes, backslashes, tabs and other control
@@ -433,16 +434,6 @@ std::vector<CellFractions> merged_fractions(const MeshResult& r) {
   return merged;
 }
 
-// Stream failures (disk full, quota) become one clear error naming the file.
-template <class F>
-void guarded(const std::filesystem::path& file, F&& f) {
-  try {
-    f();
-  } catch (const std::ios_base::failure&) {
-    fail(ErrorKind::BadInput, file.string() + ": write failed (disk full?); earlier outputs are left as they were");
-  }
-}
-
 void write_outputs(const MeshResult& r, const OutputOptions& options) {
   const fs::path dir(options.dir);
   std::error_code ec;
@@ -463,10 +454,7 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   std::vector<std::unique_ptr<AtomicFile>> files;
   for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name));
   parallel_for(writers.size(), resolve_threads(options.threads), [&](std::size_t k) {
-    guarded(dir / writers[k].first, [&] {
-      writers[k].second(files[k]->stream());
-      files[k]->finish();
-    });
+    files[k]->write(writers[k].second);
   });
   for (auto& f : files) f->commit();  // all complete: now replace the old files
 }

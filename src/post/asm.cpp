@@ -442,7 +442,7 @@ void put(std::ostream& o, const T& v) {
 
 void commit_text(const std::string& path, const std::string& text) {
   io::AtomicFile f(path);
-  f.stream() << text;
+  f.write([&](std::ostream& o) { o << text; });
   f.commit();
 }
 
@@ -451,66 +451,69 @@ void commit_text(const std::string& path, const std::string& text) {
 void write_asm_vtp(const std::string& path, const AsmSurface& surface) {
   const AsmSurface s = surface.flattened();
   io::AtomicFile f(path);
-  auto& o = f.stream();
-  const std::uint64_t np = s.points.size(), nc = s.polygons.size();
-  const std::uint64_t sizes[5] = {24 * np, nc, 8 * np, 8 * nc};
-  std::uint64_t off[4], acc = 0;
-  for (int k = 0; k < 4; ++k) off[k] = acc, acc += 8 + sizes[k];
-  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
-    << "  <PolyData>\n    <Piece NumberOfPoints=\"" << np << "\" NumberOfPolys=\"" << nc << "\">\n"
-    << "      <Points>\n        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"" << off[0] << "\"/>\n      </Points>\n"
-    << "      <CellData Scalars=\"part\">\n        <DataArray type=\"UInt8\" Name=\"part\" format=\"appended\" offset=\"" << off[1] << "\"/>\n      </CellData>\n"
-    << "      <Polys>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"" << off[2] << "\"/>\n"
-    << "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"" << off[3] << "\"/>\n      </Polys>\n"
-    << "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
-  put(o, sizes[0]);
-  o.write(reinterpret_cast<const char*>(s.points.data()), std::streamsize(sizes[0]));
-  put(o, sizes[1]);
-  for (const auto& p : s.polygons) put(o, std::uint8_t(p.part));
-  put(o, sizes[2]);
-  for (std::int64_t i = 0; i < std::int64_t(np); ++i) put(o, i);
-  put(o, sizes[3]);
-  for (const auto& p : s.polygons) put(o, std::int64_t(p.first + p.count));
-  o << "\n  </AppendedData>\n</VTKFile>\n";
+  f.write([&](std::ostream& o) {
+    const std::uint64_t np = s.points.size(), nc = s.polygons.size();
+    const std::uint64_t sizes[5] = {24 * np, nc, 8 * np, 8 * nc};
+    std::uint64_t off[4], acc = 0;
+    for (int k = 0; k < 4; ++k) off[k] = acc, acc += 8 + sizes[k];
+    o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+      << "  <PolyData>\n    <Piece NumberOfPoints=\"" << np << "\" NumberOfPolys=\"" << nc << "\">\n"
+      << "      <Points>\n        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"" << off[0] << "\"/>\n      </Points>\n"
+      << "      <CellData Scalars=\"part\">\n        <DataArray type=\"UInt8\" Name=\"part\" format=\"appended\" offset=\"" << off[1] << "\"/>\n      </CellData>\n"
+      << "      <Polys>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"" << off[2] << "\"/>\n"
+      << "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"" << off[3] << "\"/>\n      </Polys>\n"
+      << "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
+    put(o, sizes[0]);
+    o.write(reinterpret_cast<const char*>(s.points.data()), std::streamsize(sizes[0]));
+    put(o, sizes[1]);
+    for (const auto& p : s.polygons) put(o, std::uint8_t(p.part));
+    put(o, sizes[2]);
+    for (std::int64_t i = 0; i < std::int64_t(np); ++i) put(o, i);
+    put(o, sizes[3]);
+    for (const auto& p : s.polygons) put(o, std::int64_t(p.first + p.count));
+    o << "\n  </AppendedData>\n</VTKFile>\n";
+  });
   f.commit();
 }
 
 void write_asm_ply(const std::string& path, const AsmSurface& surface) {
   const AsmSurface s = surface.flattened();
   io::AtomicFile f(path);
-  auto& o = f.stream();
-  o << "ply\nformat binary_little_endian 1.0\nelement vertex " << s.points.size()
-    << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << s.polygons.size()
-    << "\nproperty list uchar int vertex_indices\nproperty uchar part\nend_header\n";
-  for (const auto& p : s.points) put(o, p);
-  for (const auto& p : s.polygons) {
-    put(o, std::uint8_t(std::min<std::uint32_t>(p.count, 255)));
-    for (std::uint32_t k = 0; k < std::min<std::uint32_t>(p.count, 255); ++k) put(o, std::int32_t(p.first + k));
-    put(o, std::uint8_t(p.part));
-  }
+  f.write([&](std::ostream& o) {
+    o << "ply\nformat binary_little_endian 1.0\nelement vertex " << s.points.size()
+      << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << s.polygons.size()
+      << "\nproperty list uchar int vertex_indices\nproperty uchar part\nend_header\n";
+    for (const auto& p : s.points) put(o, p);
+    for (const auto& p : s.polygons) {
+      put(o, std::uint8_t(std::min<std::uint32_t>(p.count, 255)));
+      for (std::uint32_t k = 0; k < std::min<std::uint32_t>(p.count, 255); ++k) put(o, std::int32_t(p.first + k));
+      put(o, std::uint8_t(p.part));
+    }
+  });
   f.commit();
 }
 
 void write_asm_stl(const std::string& path, const AsmSurface& surface) {
   const AsmSurface s = surface.flattened();
   io::AtomicFile f(path);
-  auto& o = f.stream();
-  std::uint64_t n = 0;
-  for (const auto& p : s.polygons) n += p.count - 2;
-  char header[80] = "cutcell asm surface";
-  o.write(header, 80);
-  put(o, std::uint32_t(n));
-  for (const auto& p : s.polygons)
-    for (std::uint32_t k = 1; k + 1 < p.count; ++k) {
-      const Vec3 a = s.points[p.first], b = s.points[p.first + k], c = s.points[p.first + k + 1];
-      Vec3 nrm = cross(b - a, c - a);
-      const double l = norm(nrm);
-      if (l > 0) nrm = (1 / l) * nrm;
-      for (double v : nrm) put(o, float(v));
-      for (const Vec3* q : {&a, &b, &c})
-        for (double v : *q) put(o, float(v));
-      put(o, std::uint16_t(p.part));
-    }
+  f.write([&](std::ostream& o) {
+    std::uint64_t n = 0;
+    for (const auto& p : s.polygons) n += p.count - 2;
+    char header[80] = "cutcell asm surface";
+    o.write(header, 80);
+    put(o, std::uint32_t(n));
+    for (const auto& p : s.polygons)
+      for (std::uint32_t k = 1; k + 1 < p.count; ++k) {
+        const Vec3 a = s.points[p.first], b = s.points[p.first + k], c = s.points[p.first + k + 1];
+        Vec3 nrm = cross(b - a, c - a);
+        const double l = norm(nrm);
+        if (l > 0) nrm = (1 / l) * nrm;
+        for (double v : nrm) put(o, float(v));
+        for (const Vec3* q : {&a, &b, &c})
+          for (double v : *q) put(o, float(v));
+        put(o, std::uint16_t(p.part));
+      }
+  });
   f.commit();
 }
 

@@ -126,8 +126,7 @@ void write_fill(const std::string& dir, const io::CcmMesh& mesh, int axis, const
   for (std::size_t k = 0; k < steps.size(); ++k) {
     std::snprintf(buf, sizeof buf, "fill_%04zu.raw", k + 1);
     files.push_back(std::make_unique<io::AtomicFile>(fs::path(dir) / buf));
-    files.back()->stream().write(reinterpret_cast<const char*>(steps[k].fill.data()), std::streamsize(4 * steps[k].fill.size()));
-    files.back()->finish();
+    files.back()->write([&](std::ostream& o) { o.write(reinterpret_cast<const char*>(steps[k].fill.data()), std::streamsize(4 * steps[k].fill.size())); });
     char line[512];
     std::snprintf(line, sizeof line, "    {\"file\": \"%s\", \"level\": %.17g, \"fluid_volume\": %.17g}%s\n", buf, steps[k].level,
                   steps[k].fluid_volume, k + 1 < steps.size() ? "," : "");
@@ -137,8 +136,7 @@ void write_fill(const std::string& dir, const io::CcmMesh& mesh, int axis, const
   std::snprintf(buf, sizeof buf, "  ],\n  \"open_volume\": %.17g\n}\n", filler.open_volume());
   json += buf;
   files.push_back(std::make_unique<io::AtomicFile>(fs::path(dir) / "fill.json"));
-  files.back()->stream() << json;
-  files.back()->finish();
+  files.back()->write([&](std::ostream& o) { o << json; });
   for (auto& f : files) f->commit();
 }
 

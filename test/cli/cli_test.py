@@ -7,7 +7,9 @@ import glob
 import json
 import os
 import re
+import resource
 import shutil
+import signal
 import struct
 import subprocess
 import sys
@@ -254,6 +256,41 @@ class Cli(unittest.TestCase):
             self.assertIn(name, err)
             self.assertEqual(slurp(os.path.join(out, "cells.txt")), before)
             self.assertEqual([f for f in os.listdir(out) if f.startswith(".")], [])
+
+    def test_a_failed_write_keeps_earlier_outputs(self):
+        # A file size limit stands in for a full disk: writes past it fail with EFBIG (SIGXFSZ
+        # ignored). Whichever file fails (mesh writes its files side by side), each command must
+        # say which and leave every file of the earlier runs as it was, with no temporary files.
+        out = os.path.join(self.tmp, "o")
+        model = os.path.join(MODELS, "sphere_32.stl")
+        rc, _, err = run("mesh", model, "--cells", "2000", "-o", out, "-q")
+        self.assertEqual(rc, 0, err)
+
+        fill, mapped = os.path.join(self.tmp, "fill"), os.path.join(self.tmp, "asm")
+        rc, _, err = run("fill", os.path.join(out, "mesh.ccm"), "--sequence", "2", "-o", fill)
+        self.assertEqual(rc, 0, err)
+        rc, _, err = run("asm", os.path.join(out, "mesh.ccm"), os.path.join(fill, "fill_0002.raw"), "-o", mapped, "-q")
+        self.assertEqual(rc, 0, err)
+        before = {d: {f: slurp(os.path.join(d, f), "rb") for f in os.listdir(d)} for d in (out, fill, mapped)}
+
+        def limited(size):
+            def set_limit():
+                signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+                resource.setrlimit(resource.RLIMIT_FSIZE, (size, size))
+            return set_limit
+
+        for args, size, names in ((["mesh", model, "--cells", "200000", "-o", out, "-q"], 1 << 16, r"(grid\.vti|surface\.vtp|mesh\.ccm|cells\.txt)"),
+                                  (["fill", os.path.join(out, "mesh.ccm"), "--sequence", "2", "-o", fill], 4096, r"fill_0001\.raw"),
+                                  (["asm", os.path.join(out, "mesh.ccm"), os.path.join(fill, "fill_0002.raw"), "-o", mapped, "-q",
+                                    "--format", "vtp,ply"], 4096, r"asm_0001\.vtp")):
+            p = subprocess.run([BIN, *args], capture_output=True, text=True, timeout=300, preexec_fn=limited(size))
+            self.assertEqual(p.returncode, 2, (args[0], p.stderr))
+            self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
+            self.assertRegex(p.stderr, names + ": write failed")
+            for d, files in before.items():
+                self.assertEqual(sorted(os.listdir(d)), sorted(files), (args[0], d))
+                for f, content in files.items():
+                    self.assertEqual(slurp(os.path.join(d, f), "rb"), content, (args[0], f))
 
     def test_two_bodies_get_their_ids(self):
         out = os.path.join(self.tmp, "o")
