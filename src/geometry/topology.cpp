@@ -11,6 +11,7 @@
 #include <map>
 #include <numbers>
 #include <numeric>
+#include <span>
 #include <sstream>
 
 namespace cutcell::geometry {
@@ -39,9 +40,9 @@ std::vector<DirectedEdge> sorted_edges(const TriangleMesh& m) {
       std::uint32_t a = m.triangles[t][c], b = m.triangles[t][(c + 1) % 3];
       edges.push_back({std::min(a, b), std::max(a, b), t, a < b});
     }
-  std::sort(edges.begin(), edges.end(), [](const DirectedEdge& x, const DirectedEdge& y) {
-    return std::tie(x.lo, x.hi, x.tri) < std::tie(y.lo, y.hi, y.tri);
-  });
+  // Made in facet order, so a stable sort by the edge keeps each edge's facets in that order;
+  // std::sort with the facet as a third key fell back to heapsort on this input (2-3x slower).
+  std::stable_sort(edges.begin(), edges.end(), [](const DirectedEdge& x, const DirectedEdge& y) { return x.key() < y.key(); });
   return edges;
 }
 
@@ -264,7 +265,17 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     std::uint32_t other;
     bool same_direction;
   };
-  std::vector<std::vector<Link>> links(m.triangles.size());
+  // At most one neighbour per edge of a facet (an edge used more than twice is an error below).
+  struct Links {
+    std::array<Link, 3> link;
+    std::uint8_t count = 0;
+    void add(Link l) {
+      if (count == 3) fail(ErrorKind::Internal, "a facet with more than three neighbours");
+      link[count++] = l;
+    }
+    std::span<const Link> all() const { return {link.data(), count}; }
+  };
+  std::vector<Links> links(m.triangles.size());
   std::size_t open_edges = 0;
   const DirectedEdge* first_open = nullptr;
   for (std::size_t b = 0; b < edges.size();) {
@@ -286,8 +297,8 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
                                          ? std::string("the union of these bodies touches itself along this edge: move a body off the contact or merge them in CAD")
                                          : std::string("split the touching solids into separate files")));
     const bool same = first.forward == edges[b + 1].forward;
-    links[first.tri].push_back({edges[b + 1].tri, same});
-    links[edges[b + 1].tri].push_back({first.tri, same});
+    links[first.tri].add({edges[b + 1].tri, same});
+    links[edges[b + 1].tri].add({first.tri, same});
     parent[find_root(parent, first.tri)] = find_root(parent, edges[b + 1].tri);
     b = e;
   }
@@ -313,7 +324,7 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     while (!stack.empty()) {
       const std::uint32_t t = stack.back();
       stack.pop_back();
-      for (const auto& l : links[t]) {
+      for (const auto& l : links[t].all()) {
         const std::int8_t want = std::int8_t(parity[t] ^ (l.same_direction ? 1 : 0));
         if (parity[l.other] < 0) {
           parity[l.other] = want;
