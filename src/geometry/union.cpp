@@ -5,6 +5,7 @@
 #include <cutcell/geometry.hpp>
 
 #include "geometry/cgal_mesh.hpp"
+#include "geometry/nearest_double.hpp"
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Nef_polyhedron_3.h>
@@ -22,6 +23,19 @@
 
 namespace cutcell::geometry {
 namespace PMP = CGAL::Polygon_mesh_processing;
+
+double detail::nearest_double(const CGAL::Exact_predicates_exact_constructions_kernel::FT& v) {
+  // A point interval holds the exact value whatever the history (input points are all such), and
+  // the exact value costs a GMP number and a lock: about 0.2 s on the casting set.
+  if (const auto [lo, hi] = CGAL::to_interval(v); lo == hi) return lo + 0.0;
+  const auto& e = CGAL::exact(v);
+  using Q = std::decay_t<decltype(e)>;
+  const auto [lo, hi] = CGAL::to_interval(e);  // tight: hi is lo's successor or lo itself
+  if (lo == hi) return lo + 0.0;
+  const Q mid = (Q(lo) + Q(hi)) / 2;
+  return (e > mid ? hi : lo) + 0.0;
+}
+
 namespace {
 
 using EK = CGAL::Exact_predicates_exact_constructions_kernel;
@@ -36,22 +50,6 @@ ExactMesh to_exact(const TriangleMesh& m) {
   return sm;
 }
 
-// The double nearest to an exact coordinate (ties to the lower). Not CGAL::to_double: that rounds
-// the lazy number's current interval, whose width depends on whether some earlier predicate
-// happened to force the exact value, and that depends on the order the corefinement visited
-// things in, which follows heap addresses: the same union rounded differently from run to run.
-double nearest_double(const EK::FT& v) {
-  // A point interval holds the exact value whatever the history (input points are all such), and
-  // the exact value costs a GMP number and a lock: about 0.2 s on the casting set.
-  if (const auto [lo, hi] = CGAL::to_interval(v); lo == hi) return lo + 0.0;
-  const auto& e = CGAL::exact(v);
-  using Q = std::decay_t<decltype(e)>;
-  const auto [lo, hi] = CGAL::to_interval(e);  // tight: hi is lo's successor or lo itself
-  if (lo == hi) return lo + 0.0;
-  const Q mid = (Q(lo) + Q(hi)) / 2;
-  return (e > mid ? hi : lo) + 0.0;
-}
-
 // Rounds the exact result to doubles, welding equal points again. Forces every exact point, so
 // that the intervals interval_volume() then sees are the tight ones too.
 TriangleMesh to_rounded(const ExactMesh& sm) {
@@ -60,7 +58,7 @@ TriangleMesh to_rounded(const ExactMesh& sm) {
   std::map<Vec3, std::uint32_t> weld;
   for (auto v : sm.vertices()) {
     const auto& p = sm.point(v);
-    const Vec3 q{nearest_double(p.x()), nearest_double(p.y()), nearest_double(p.z())};
+    const Vec3 q{detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
     auto [it, inserted] = weld.try_emplace(q, std::uint32_t(m.vertices.size()));
     if (inserted) m.vertices.push_back(q);
     index[v.idx()] = it->second;
