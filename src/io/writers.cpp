@@ -199,16 +199,19 @@ void area_fractions_of_row(const MeshResult& r, NeighbourRows& rows, std::uint64
   const Grid& g = r.grid;
   const std::uint64_t nx = row.size(), plane = nx * std::uint64_t(g.dims[1]);
   const bool ym = j > 0, yp = j + 1 < g.dims[1], zm = k > 0, zp = k + 1 < g.dims[2];
-  auto inner = [&](std::uint64_t c) { return r.type[c] == CellType::Inner ? 1.0 : 0.0; };
+  auto inner = [&](std::uint64_t c) { return r.type[c] == CellType::Inner; };
+  // A cell outside has every voxel face closed, whatever its neighbours: no need to look at them.
+  const bool outside_closed = mesh::voxel_face_fraction(false, true) == 0 && mesh::voxel_face_fraction(false, false) == 0;
   for (std::uint64_t i = 0; i < nx; ++i) {
     const std::uint64_t c = c0 + i;
     auto& af = row[i];
-    if (r.type[c] != CellType::Inner) {
+    const bool in = inner(c);
+    if (!in && outside_closed) {
       af = {};
       continue;
     }
-    af = {i > 0 ? inner(c - 1) : 0.0, i + 1 < nx ? inner(c + 1) : 0.0, ym ? inner(c - nx) : 0.0,
-          yp ? inner(c + nx) : 0.0, zm ? inner(c - plane) : 0.0, zp ? inner(c + plane) : 0.0};
+    auto face = [&](bool exists, std::uint64_t nc) { return exists ? mesh::voxel_face_fraction(in, inner(nc)) : 0.0; };
+    af = {face(i > 0, c - 1), face(i + 1 < nx, c + 1), face(ym, c - nx), face(yp, c + nx), face(zm, c - plane), face(zp, c + plane)};
   }
   const auto own = rows.own.of(c0, nx);
   for (const auto& rec : own) {
