@@ -89,9 +89,8 @@ ExactMesh union_by_nef(const std::vector<const Body*>& group) {
 // the size of both inputs whether or not they meet, so the large bodies should take part in as few
 // as possible. On the casting set the inputs add up to 0.62 of those of a balanced tree in body
 // order (1.18 -> 0.68 s measured), which itself had taken 2.3 s -> 1.1 s against unioning one body
-// after the other. Ties go to the
-// earlier mesh, so the order is fixed by the input. On one thread, like every CGAL call here (see
-// validate_bodies in mesher.cpp).
+// after the other. Ties go to the earlier mesh, so the order is fixed by the input. On one thread,
+// like every CGAL call here (see validate_bodies in mesher.cpp).
 ExactMesh union_group(const std::vector<const Body*>& group, std::string& method) {
   try {
     struct Part {

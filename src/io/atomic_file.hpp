@@ -1,6 +1,6 @@
 #pragma once
-// A file written under a temporary name in its target folder; commit() renames it into place,
-// and an uncommitted file is removed, so readers only ever see complete files.
+// A file written (write()) under a temporary name in its target folder; commit() renames it into
+// place, and an uncommitted file is removed, so readers only ever see complete files.
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -13,9 +13,6 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
   ~AtomicFile();
-  std::ofstream& stream() { return out_; }
-  // Flushes and closes the temporary file; throws if anything failed to be written.
-  void finish();
   // write(stream), then finish(): a stream failure on the way (disk full, quota, file size limit)
   // becomes one clear error naming the file.
   template <class Writer>
@@ -31,6 +28,8 @@ class AtomicFile {
   void commit();
 
  private:
+  // Flushes and closes the temporary file; throws if anything failed to be written.
+  void finish();
   [[noreturn]] void fail_write() const;
   std::filesystem::path target_, temp_;
   std::ofstream out_;

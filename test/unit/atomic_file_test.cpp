@@ -40,12 +40,14 @@ TEST(AtomicFile, WritesEveryByteInOrder) {
   const std::string data = pattern((std::size_t(9) << 20) + 12345);
   {
     AtomicFile f(dir / "out.bin");
-    for (std::size_t at = 0; at < data.size();) {
-      const std::size_t n = std::min<std::size_t>(data.size() - at, 1 + at % 700001);
-      f.stream().write(data.data() + at, std::streamsize(n));
-      at += n;
-    }
-    f.stream() << 'x';
+    f.write([&](std::ostream& o) {
+      for (std::size_t at = 0; at < data.size();) {
+        const std::size_t n = std::min<std::size_t>(data.size() - at, 1 + at % 700001);
+        o.write(data.data() + at, std::streamsize(n));
+        at += n;
+      }
+      o << 'x';
+    });
     f.commit();
   }
   EXPECT_EQ(slurp(dir / "out.bin"), data + 'x');
@@ -57,7 +59,7 @@ TEST(AtomicFile, AFailedRunLeavesTheEarlierFile) {
   std::ofstream(dir / "out.txt") << "earlier good file";
   {
     AtomicFile f(dir / "out.txt");
-    f.stream() << pattern(5 << 20);
+    f.write([&](std::ostream& o) { o << pattern(5 << 20); });
     // destroyed without commit: as when a later writer fails
   }
   EXPECT_EQ(slurp(dir / "out.txt"), "earlier good file");
