@@ -154,10 +154,7 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
 }
 
 // Topology and self-intersections of every body. After a union, only the bodies it made are
-// checked for self-intersections, near what it changed. Before a union, on one thread: CGAL's
-// corefinement breaks ties by comparing box addresses (ID_FROM_BOX_ADDRESS) across two arrays, so
-// the union's triangulation follows the heap layout, which work side by side before it would make
-// depend on scheduling (src/cli/large_pages.cpp says more). `threads` is used when no union follows.
+// checked for self-intersections, near what it changed.
 std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                                  const geometry::UnionReport* unions, int threads) {
   std::vector<geometry::BodyCheck> checks;
@@ -182,12 +179,12 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   r.bodies = std::move(bodies);
   const bool union_follows = settings.union_bodies && r.bodies.size() > 1;
   clock.run("validate", [&] {
-    r.checks = validate_bodies(r.bodies, reporter.warning, nullptr, union_follows ? 1 : threads);
+    r.checks = validate_bodies(r.bodies, reporter.warning, nullptr, threads);
     return 0;
   });
   if (union_follows) {
     clock.run("union", [&] {
-      r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning);
+      r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning, threads);
       // The rounded union is checked like an input (rounding must not have broken it), its
       // self-intersections only near the triangles the union cut.
       if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions, threads);

@@ -29,8 +29,7 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 // mesh.triangles, smaller first), sorted; the same for any thread count. With `changed` (a flag
 // per triangle), only pairs with a changed triangle can intersect: the union's rounded result is
 // checked where corefinement cut it, not all over again. The mesh must be welded and free of
-// collinear triangles (check_topology makes it so). Threads change the heap's layout, which
-// CGAL's corefinement follows (see validate_bodies in mesher.cpp): one thread before a union.
+// collinear triangles (check_topology makes it so).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
                                                                         std::size_t max_pairs, int threads = 1);
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
@@ -52,7 +51,8 @@ struct UnionReport {
 
 // Replaces every set of bodies whose surfaces or volumes meet by their exact union (CGAL,
 // rounded to doubles afterwards), keeping the lowest body id; disjoint bodies stay as they are.
-UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn);
+// The tests whether two bodies meet run on up to `threads` threads; the corefinements one by one.
+UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn, int threads = 1);
 
 // Per triangle of `mesh`: 1 where it is not one of `sorted_inputs` (see UnionReport::Group).
 std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs);

@@ -7,11 +7,7 @@
 // with huge pages; the effect of glibc's tunable glibc.malloc.hugetlb=1). Blocks of 2 MiB and
 // more (the dense per-cell arrays, the body-face buffers) have the 2 MiB pages inside them marked
 // for huge pages, so they fault 512 times less often.
-//
-// The blocks themselves come from malloc exactly as before, unaligned: CGAL's corefinement breaks
-// ties by comparing box addresses across two arrays, so the union's triangulation depends on the
-// heap layout, and aligning blocks to 2 MiB made that layout depend on where ASLR put the heap
-// (a different union in every run). Advice changes no address.
+// The blocks themselves come from malloc exactly as before (advice changes no address).
 #include "cli/commands.hpp"
 
 #include <malloc.h>

@@ -3,6 +3,7 @@
 // is the fallback). Disjoint bodies are left alone.
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
+#include <cutcell/parallel.hpp>
 
 #include "geometry/cgal_mesh.hpp"
 #include "geometry/nearest_double.hpp"
@@ -50,27 +51,37 @@ ExactMesh to_exact(const TriangleMesh& m) {
   return sm;
 }
 
-// Rounds the exact result to doubles, welding equal points again. Forces every exact point, so
-// that the intervals interval_volume() then sees are the tight ones too.
+// Rounds the exact result to doubles, welding equal points again, in a canonical order: vertices
+// sorted by coordinates, each triangle starting at its smallest vertex, triangles sorted. The
+// corefinement's own order of vertices and faces follows the heap's layout (the same triangles
+// came out in another order after other allocations, or with longer input paths), and the order
+// decides the facet numbers, the order of a cell's body faces and the last digits of sums.
+// Forces every exact point, so that the intervals interval_volume() then sees are the tight ones.
 TriangleMesh to_rounded(const ExactMesh& sm) {
-  TriangleMesh m;
-  std::vector<std::uint32_t> index(sm.number_of_vertices());
+  std::vector<Vec3> rounded(sm.number_of_vertices());
   std::map<Vec3, std::uint32_t> weld;
   for (auto v : sm.vertices()) {
     const auto& p = sm.point(v);
-    const Vec3 q{detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
-    auto [it, inserted] = weld.try_emplace(q, std::uint32_t(m.vertices.size()));
-    if (inserted) m.vertices.push_back(q);
-    index[v.idx()] = it->second;
+    rounded[v.idx()] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
+    weld.try_emplace(rounded[v.idx()], 0);
+  }
+  TriangleMesh m;
+  m.vertices.reserve(weld.size());
+  for (auto& [q, index] : weld) {
+    index = std::uint32_t(m.vertices.size());
+    m.vertices.push_back(q);
   }
   for (auto f : sm.faces()) {
     Tri t{};
     int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = index[v.idx()];
+    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = weld.find(rounded[v.idx()])->second;
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;  // collapsed by rounding
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // orientation kept
     m.triangles.push_back(t);
-    m.facet.push_back(std::uint32_t(m.triangles.size()));
   }
+  std::sort(m.triangles.begin(), m.triangles.end());
+  m.facet.resize(m.triangles.size());
+  std::iota(m.facet.begin(), m.facet.end(), 1u);
   return m;
 }
 
@@ -89,8 +100,7 @@ ExactMesh union_by_nef(const std::vector<const Body*>& group) {
 // the size of both inputs whether or not they meet, so the large bodies should take part in as few
 // as possible. On the casting set the inputs add up to 0.62 of those of a balanced tree in body
 // order (1.18 -> 0.68 s measured), which itself had taken 2.3 s -> 1.1 s against unioning one body
-// after the other. Ties go to the earlier mesh, so the order is fixed by the input. On one thread,
-// like every CGAL call here (see validate_bodies in mesher.cpp).
+// after the other. Ties go to the earlier mesh, so the order is fixed by the input.
 ExactMesh union_group(const std::vector<const Body*>& group, std::string& method) {
   try {
     struct Part {
@@ -131,18 +141,28 @@ ExactMesh union_group(const std::vector<const Body*>& group, std::string& method
 // triangulation once to_rounded() has made every point's interval tight.
 double interval_volume(const ExactMesh& sm) {
   using I = CGAL::Interval_nt<false>;
+  using Point = std::array<I, 3>;
   typename I::Protector protect;
-  I six = 0;
+  const auto key = [](const Point& p) { return std::tuple(p[0].inf(), p[0].sup(), p[1].inf(), p[1].sup(), p[2].inf(), p[2].sup()); };
+  // Each face from its smallest corner, and the terms summed in sorted order: the sum then depends
+  // on the faces only, not on the order the corefinement left them in.
+  std::vector<std::pair<double, double>> terms;
+  terms.reserve(sm.number_of_faces());
   for (auto f : sm.faces()) {
-    std::array<std::array<I, 3>, 3> p;
+    std::array<Point, 3> p;
     int k = 0;
     for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
       const auto q = CGAL::approx(sm.point(v));
       p[k++] = {q.x(), q.y(), q.z()};
     }
-    six += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) + p[0][1] * (p[1][2] * p[2][0] - p[1][0] * p[2][2]) +
-           p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+    std::rotate(p.begin(), std::min_element(p.begin(), p.end(), [&](const Point& a, const Point& b) { return key(a) < key(b); }), p.end());
+    const I term = p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) + p[0][1] * (p[1][2] * p[2][0] - p[1][0] * p[2][2]) +
+                   p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+    terms.emplace_back(term.inf(), term.sup());
   }
+  std::sort(terms.begin(), terms.end());
+  I six = 0;
+  for (const auto& [lo, hi] : terms) six += I(lo, hi);
   return (six.inf() + six.sup()) / 12;
 }
 
@@ -199,7 +219,7 @@ std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std:
   return changed;
 }
 
-UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn) {
+UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn, int threads) {
   UnionReport report;
   if (bodies.size() < 2) return report;
   std::vector<detail::SurfaceMesh> meshes(bodies.size());
@@ -208,17 +228,16 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     meshes[i] = detail::to_surface_mesh(bodies[i].mesh);
     bounds[i] = bounds_of(bodies[i].mesh);
   }
-  // Only bodies whose boxes meet can meet. One pair after the other: CGAL's default boxes
-  // (ID_EXPLICIT) are numbered by a global counter that threads would race on, and the heap
-  // layout before the union must not depend on scheduling (see validate_bodies in mesher.cpp).
+  // Only bodies whose boxes meet can meet.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
   for (std::uint32_t i = 0; i < bodies.size(); ++i)
     for (std::uint32_t j = i + 1; j < bodies.size(); ++j)
       if (bounds[i].meets(bounds[j])) pairs.push_back({i, j});
   std::vector<std::uint8_t> meet(pairs.size());
-  for (std::size_t k = 0; k < pairs.size(); ++k)
+  parallel_for(pairs.size(), threads, [&](std::size_t k) {
     meet[k] = PMP::do_intersect(meshes[pairs[k].first], meshes[pairs[k].second], CGAL::parameters::do_overlap_test_of_bounded_sides(true),
                                 CGAL::parameters::do_overlap_test_of_bounded_sides(true));
+  });
   std::vector<std::uint32_t> parent(bodies.size());
   std::iota(parent.begin(), parent.end(), 0u);
   for (std::size_t k = 0; k < pairs.size(); ++k)

@@ -205,21 +205,24 @@ class Cli(unittest.TestCase):
         self.assertIn("unknown name 'vtk'", err)
 
     def test_union_runs_are_identical_for_any_thread_count(self):
-        # A process-level check: CGAL's corefinement breaks ties by heap addresses, so the union's
-        # triangulation is only reproducible from the same start (a fresh run), which the mesher
-        # keeps by doing all CGAL work on one thread before anything runs side by side.
-        # The CLI restarts itself with glibc's huge-page heaps (src/cli/large_pages.cpp); a user's
-        # own setting of the tunable stops that, and the plain heap must give the same union.
+        # A process-level check: the order in which CGAL's corefinement leaves vertices and faces
+        # follows the heap's history (the input paths' lengths were enough to change it), so the
+        # union is put in a canonical order; the same mesh.ccm must come out for 1 and 2 threads,
+        # for relative and absolute paths and on the plain heap: the CLI restarts itself with
+        # glibc's huge-page heaps (src/cli/large_pages.cpp) unless the user set the tunable.
         bodies = sorted(glob.glob(os.path.join(MODELS, "casting", "*.stl")))
+        relative = [os.path.relpath(b, MODELS) for b in bodies]
         plain_heap = dict(os.environ, GLIBC_TUNABLES="glibc.malloc.hugetlb=0")
         outputs = []
-        for threads, env in (("1", None), ("2", None), ("2", plain_heap)):
+        for threads, env, cwd, inputs in (("1", None, None, bodies), ("2", None, None, bodies), ("2", plain_heap, None, bodies),
+                                          ("2", None, MODELS, relative)):
             out = os.path.join(self.tmp, "t%s%d" % (threads, len(outputs)))
-            rc, _, err = run("mesh", *bodies, "--cells", "20000", "--threads", threads, "--format", "ccm", "-o", out, "-q", env=env)
-            self.assertEqual(rc, 0, err)
+            p = subprocess.run([os.path.abspath(BIN), "mesh", *inputs, "--cells", "20000", "--threads", threads, "--format", "ccm", "-o", out, "-q"],
+                               capture_output=True, text=True, timeout=300, env=env, cwd=cwd)
+            self.assertEqual(p.returncode, 0, p.stderr)
             outputs.append(open(os.path.join(out, "mesh.ccm"), "rb").read())
-        self.assertEqual(outputs[0], outputs[1])
-        self.assertEqual(outputs[0], outputs[2])
+        for k in range(1, len(outputs)):
+            self.assertEqual(outputs[0], outputs[k], k)
 
     def test_explicit_grid(self):
         out = os.path.join(self.tmp, "o")

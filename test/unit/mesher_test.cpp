@@ -2,9 +2,12 @@
 #include "shapes.hpp"
 
 #include <cutcell/error.hpp>
+#include <cutcell/geometry.hpp>
 #include <cutcell/parallel.hpp>
 
+#include <algorithm>
 #include <map>
+#include <memory>
 #include <cstring>
 #include <random>
 
@@ -172,6 +175,36 @@ TEST(Union, BodiesTouchingAlongAnEdgeStaySeparate) {
   EXPECT_NEAR(r.mesh_volume, 2.0, 1e-12);
   EXPECT_NEAR(r.fraction_volume, 2.0, 1e-12);
   expect_consistent(r);
+}
+
+// The corefinement leaves its vertices and faces in an order that follows the heap's history;
+// the union is put in a canonical order (vertices sorted, each triangle from its smallest vertex,
+// triangles sorted), so the same bodies give the same mesh whatever was allocated before.
+TEST(Union, TheUnionDoesNotDependOnTheHeapsHistory) {
+  const auto bodies = [] {
+    return std::vector<Body>{make_body(uv_sphere({0, 0, 0}, 1.0, 12, 24), 1, "a"), make_body(box({0.2, -0.3, -0.4}, {1.6, 0.5, 0.3}), 2, "b"),
+                             make_body(box({-1.2, -0.1, -0.2}, {0.1, 0.25, 0.9}), 3, "c")};
+  };
+  std::vector<TriangleMesh> unions;
+  for (int history = 0; history < 4; ++history) {
+    std::vector<std::unique_ptr<char[]>> junk;
+    for (int i = 0; i < 300 * history; ++i) junk.emplace_back(new char[std::size_t(i * 7919 % 200000 + 16)]);
+    for (std::size_t i = 0; i < junk.size(); i += 2) junk[i].reset();
+    auto b = bodies();
+    for (auto& body : b) geometry::check_topology(body, silent().warning);
+    geometry::union_intersecting_bodies(b, silent().warning);
+    ASSERT_EQ(b.size(), 1u);
+    unions.push_back(b.front().mesh);
+  }
+  const auto& m = unions.front();
+  EXPECT_TRUE(std::is_sorted(m.vertices.begin(), m.vertices.end()));
+  EXPECT_TRUE(std::is_sorted(m.triangles.begin(), m.triangles.end()));
+  for (const auto& t : m.triangles) EXPECT_TRUE(t[0] < t[1] && t[0] < t[2]);
+  for (std::size_t k = 1; k < unions.size(); ++k) {
+    EXPECT_EQ(unions[k].vertices, m.vertices) << k;
+    EXPECT_EQ(unions[k].triangles, m.triangles) << k;
+    EXPECT_EQ(unions[k].facet, m.facet) << k;
+  }
 }
 
 TEST(Union, NoUnionMeshesEachBodyOnItsOwn) {
