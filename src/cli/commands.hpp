@@ -9,7 +9,8 @@ int fill_command(const std::vector<std::string>& args);
 int asm_command(const std::vector<std::string>& args);
 
 // Keeps freed memory in malloc's heap for the next allocations instead of giving it back to the
-// kernel (src/cli/large_pages.cpp says why); for commands that repeat the same work per step.
+// kernel (src/cli/large_pages.cpp says why): for commands whose stages or steps allocate again
+// what the previous one freed (`mesh`, `asm`).
 void reuse_freed_memory();
 
 // Starts the process again with glibc's huge-page heaps switched on, unless they are set either

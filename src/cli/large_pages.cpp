@@ -20,8 +20,12 @@
 // ASM maps step after step with the same buffer sizes; glibc hands blocks above its mmap
 // threshold back to the kernel when freed, and trims the heap top above 128 KiB, so every step
 // faulted in (and the kernel zeroed) fresh pages: 15-17 ms a step at 129,500 cells, 9.5 ms with
-// freed blocks kept for the next step (peak memory 164 -> 191 MB). Not used by `mesh`: one pass,
-// where retained blocks would only raise the peak.
+// freed blocks kept for the next step (peak memory 164 -> 191 MB). `mesh` too: its stages free
+// chunk buffers that the next stage allocates again (the clip stage's chunks, then the finish
+// chunks, then the writers' rows). A/B in one loop (same binary, the settings by tunables, output
+// on tmpfs, 2 threads): clip stage at 3.5 million cells turbine 0.30-0.35 -> 0.20-0.22 s, fandisk
+// 0.25 -> 0.17 s, pulley 0.39-0.42 -> 0.33-0.35 s; at 16 million cells pulley wall 1.63-2.01 ->
+// 1.43-1.47 s in three of four pairs; peak memory 3-10% higher.
 // The first step's many small buffers fault in less since the heaps use huge pages (below).
 void cutcell::cli::reuse_freed_memory() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest; bigger blocks are still mapped
