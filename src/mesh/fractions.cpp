@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <iterator>
 
 namespace cutcell::mesh {
 namespace {
@@ -43,15 +42,14 @@ struct ClipChunk {
   std::vector<Vec3> points;
 };
 
-// A cell that gets a record: its pieces (after the wall rule) are pieces[begin, end).
+// A cell that gets a record. Its pieces after the wall rule: those it kept, in
+// clipped[chunk].pieces[begin, end) (skipping the moved ones among them), then the walls its upper
+// neighbours handed to it, moved[moved_begin, moved_end).
 struct RecordSpan {
   CellId cell;
-  std::size_t begin, end;
-};
-
-struct FinishChunk {
-  std::vector<CutCell> cells;
-  std::vector<BodyFace> faces;
+  std::size_t chunk, begin, end;
+  std::size_t moved_begin, moved_end;
+  std::size_t face_count;
 };
 
 class CellBuilder {
@@ -89,82 +87,42 @@ class CellBuilder {
         b = e;
       }
     });
-    // The chunks' outputs are concatenated in chunk order, side by side: copied one after the
-    // other, these arrays took a fifth of the stage on two threads.
-    std::vector<std::size_t> point_at{0}, piece_at{0}, low_at{0};
+    // The points are concatenated in chunk order, side by side (copied one after the other they
+    // took a fifth of the stage on two threads). The pieces stay in their chunks: the records are
+    // made from them where they are, and written straight into the output arrays (a concatenated
+    // copy of the pieces was 80 bytes a body face of fresh memory, which the kernel has to zero).
+    std::vector<std::size_t> point_at{0}, low_at{0};
     std::vector<Piece> moved;  // walls handed to the lower cell: few, and out of cell order
     for (const auto& chunk : clipped) {
-      std::size_t kept = 0;
-      for (auto p : chunk.pieces) {
-        if (!p.moved) {
-          ++kept;
-          continue;
+      for (auto p : chunk.pieces)
+        if (p.moved) {
+          p.face.first_point += point_at.back();
+          moved.push_back(p);
         }
-        p.face.first_point += point_at.back();
-        moved.push_back(p);
-      }
       point_at.push_back(point_at.back() + chunk.points.size());
-      piece_at.push_back(piece_at.back() + kept);
       low_at.push_back(low_at.back() + chunk.lows.size());
     }
+    std::stable_sort(moved.begin(), moved.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
     out.points.resize(point_at.back());
-    pieces_.resize(piece_at.back());
     lows_.resize(low_at.back());
     parallel_for(clipped.size(), threads, [&](std::size_t c) {
       auto& chunk = clipped[c];
       std::copy(chunk.points.begin(), chunk.points.end(), out.points.begin() + std::ptrdiff_t(point_at[c]));
-      std::size_t k = piece_at[c];
-      for (auto p : chunk.pieces)
-        if (!p.moved) {
-          p.face.first_point += point_at[c];
-          pieces_[k++] = p;
-        }
       std::copy(chunk.lows.begin(), chunk.lows.end(), lows_.begin() + std::ptrdiff_t(low_at[c]));
-      chunk = ClipChunk{};
+      chunk.points = {};
+      chunk.lows = {};
     });
-    if (!moved.empty()) {
-      std::stable_sort(moved.begin(), moved.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
-      std::vector<Piece> all;
-      all.reserve(pieces_.size() + moved.size());
-      std::merge(pieces_.begin(), pieces_.end(), moved.begin(), moved.end(), std::back_inserter(all),
-                 [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
-      pieces_.swap(all);
-    }
     // (pieces, low faces, crossings) -> (fractions). A cell whose pieces all moved away by the
     // wall rule still gets a record: its low node lies in the solid but the cell does not.
-    std::vector<RecordSpan> spans;
-    for (std::size_t p = 0, l = 0; p < pieces_.size() || l < lows_.size();) {
-      const CellId id = std::min(p < pieces_.size() ? pieces_[p].cell : INT64_MAX, l < lows_.size() ? lows_[l].cell : INT64_MAX);
-      std::size_t e = p;
-      while (e < pieces_.size() && pieces_[e].cell == id) ++e;
-      spans.push_back({id, p, e});
-      p = e;
-      if (l < lows_.size() && lows_[l].cell == id) ++l;
-    }
-    const auto span_bounds = chunk_bounds(spans.size(), grain_for(spans.size()));
-    std::vector<FinishChunk> finished(span_bounds.size() - 1);
-    parallel_for(finished.size(), threads, [&](std::size_t c) {
-      const std::size_t first = span_bounds[c], last = span_bounds[c + 1];
-      finished[c].cells.reserve(last - first);
-      finished[c].faces.reserve(last > first ? spans[last - 1].end - spans[first].begin : 0);
-      for (std::size_t s = first; s < last; ++s) finish_cell(spans[s], finished[c]);
-    });
-    std::vector<std::size_t> face_at{0}, cell_at{0};
-    for (const auto& chunk : finished) {
-      face_at.push_back(face_at.back() + chunk.faces.size());
-      cell_at.push_back(cell_at.back() + chunk.cells.size());
-    }
+    const std::vector<RecordSpan> spans = record_spans(clipped, moved);
+    std::vector<std::size_t> face_at(spans.size() + 1, 0);
+    for (std::size_t s = 0; s < spans.size(); ++s) face_at[s + 1] = face_at[s] + spans[s].face_count;
     out.faces.resize(face_at.back());
-    out.cells.resize(cell_at.back());
-    parallel_for(finished.size(), threads, [&](std::size_t c) {
-      auto& chunk = finished[c];
-      std::copy(chunk.faces.begin(), chunk.faces.end(), out.faces.begin() + std::ptrdiff_t(face_at[c]));
-      for (std::size_t k = 0; k < chunk.cells.size(); ++k) {
-        auto cell = chunk.cells[k];
-        cell.first_face += face_at[c];
-        out.cells[cell_at[c] + k] = cell;
-      }
-      chunk = FinishChunk{};
+    out.cells.resize(spans.size());
+    const auto span_bounds = chunk_bounds(spans.size(), grain_for(spans.size()));
+    parallel_for(span_bounds.size() - 1, threads, [&](std::size_t c) {
+      for (std::size_t s = span_bounds[c]; s < span_bounds[c + 1]; ++s)
+        out.cells[s] = finish_cell(spans[s], clipped, moved, point_at, face_at[s], out.faces);
     });
     return out;
   }
@@ -245,28 +203,63 @@ class CellBuilder {
     return 0.5 * twice - wall;
   }
 
-  void finish_cell(const RecordSpan& span, FinishChunk& out) const {
+  // The records in cell order: one for every cell with kept pieces, handed walls or low faces.
+  std::vector<RecordSpan> record_spans(const std::vector<ClipChunk>& clipped, const std::vector<Piece>& moved) const {
+    std::vector<RecordSpan> kept;  // cells with pieces of their own (the `moved` fields unset)
+    for (std::size_t c = 0; c < clipped.size(); ++c) {
+      const auto& pieces = clipped[c].pieces;
+      for (std::size_t p = 0; p < pieces.size(); ++p) {
+        if (pieces[p].moved) continue;
+        if (kept.empty() || kept.back().chunk != c || kept.back().cell != pieces[p].cell)
+          kept.push_back({pieces[p].cell, c, p, p, 0, 0, 0});
+        kept.back().end = p + 1;
+        ++kept.back().face_count;
+      }
+    }
+    std::vector<RecordSpan> spans;
+    spans.reserve(kept.size() + moved.size());
+    std::size_t k = 0, m = 0, l = 0;
+    while (k < kept.size() || m < moved.size() || l < lows_.size()) {
+      const CellId id = std::min({k < kept.size() ? kept[k].cell : INT64_MAX, m < moved.size() ? moved[m].cell : INT64_MAX,
+                                  l < lows_.size() ? lows_[l].cell : INT64_MAX});
+      RecordSpan span{id, 0, 0, 0, m, m, 0};
+      if (k < kept.size() && kept[k].cell == id) span = kept[k++], span.moved_begin = span.moved_end = m;
+      while (m < moved.size() && moved[m].cell == id) ++m;
+      span.moved_end = m;
+      span.face_count += span.moved_end - span.moved_begin;
+      if (l < lows_.size() && lows_[l].cell == id) ++l;
+      spans.push_back(span);
+    }
+    return spans;
+  }
+
+  CutCell finish_cell(const RecordSpan& span, const std::vector<ClipChunk>& clipped, const std::vector<Piece>& moved,
+                      const std::vector<std::size_t>& point_at, std::size_t first_face, std::vector<BodyFace>& faces) const {
     const CellId id = span.cell;
-    const std::size_t b = span.begin, e = span.end;
     const auto idx = grid_.cell_index(id);
     const double wx = grid_.width(0, idx[0]), wy = grid_.width(1, idx[1]), wz = grid_.width(2, idx[2]);
     const double face_scale = wx * wy + wy * wz + wz * wx;  // for "zero area" of a body face
     CutCell cell;
     cell.cell = id;
-    cell.first_face = out.faces.size();
-    cell.face_count = std::uint32_t(e - b);
+    cell.first_face = first_face;
+    cell.face_count = std::uint32_t(span.face_count);
     double three_v = 0, magnitude = 0;  // magnitude: sum of |terms| of three_v
     Vec3 closure{0, 0, 0};
     bool cut = false;
-    for (std::size_t p = b; p < e; ++p) {
-      const Piece& piece = pieces_[p];
-      out.faces.push_back(piece.face);
+    std::size_t f = first_face;
+    auto add = [&](const Piece& piece, std::size_t point_offset) {
+      faces[f] = piece.face;
+      faces[f++].first_point += point_offset;
       three_v += piece.p_dot_s;
       magnitude += std::abs(piece.p_dot_s);
       closure = closure + piece.face.vector_area;
       const double area = norm(piece.face.vector_area);
       if (!piece.on_face && area > 1e-13 * face_scale) cut = true;
-    }
+    };
+    const auto& pieces = clipped[span.chunk].pieces;
+    for (std::size_t p = span.begin; p < span.end; ++p)
+      if (!pieces[p].moved) add(pieces[p], point_at[span.chunk]);
+    for (std::size_t p = span.moved_begin; p < span.moved_end; ++p) add(moved[p], 0);  // their points are placed already
     for (int a = 0; a < 3; ++a) {
       const int u = next_axis(a), v = next_axis(u);
       const double lo = face_area(a, idx[a], idx[u], idx[v]);
@@ -292,14 +285,13 @@ class CellBuilder {
     // only place round-off can hurt is cancellation: a thin remain computed as the difference of
     // terms far larger than itself (a sliver plate). Those cells go to the exact path.
     if (cut && std::abs(three_v) < 1e-3 * magnitude) cell.flagged = true;
-    out.cells.push_back(cell);
+    return cell;
   }
 
   const Grid& grid_;
   const Body& body_;
   const Crossings& crossings_;
   const std::array<std::int64_t, 3> stride_;
-  std::vector<Piece> pieces_;   // all pieces, sorted by the cell they end in
   std::vector<LowFaces> lows_;  // sorted by cell: chunks come in cell order
 };
 
