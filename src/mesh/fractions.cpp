@@ -121,8 +121,10 @@ class CellBuilder {
     out.cells.resize(spans.size());
     const auto span_bounds = chunk_bounds(spans.size(), grain_for(spans.size()));
     parallel_for(span_bounds.size() - 1, threads, [&](std::size_t c) {
+      if (span_bounds[c] == span_bounds[c + 1]) return;
+      LowCursors lows = low_cursors(spans[span_bounds[c]].cell);
       for (std::size_t s = span_bounds[c]; s < span_bounds[c + 1]; ++s)
-        out.cells[s] = finish_cell(spans[s], clipped, moved, point_at, face_at[s], out.faces);
+        out.cells[s] = finish_cell(spans[s], clipped, moved, point_at, face_at[s], out.faces, lows);
     });
     return out;
   }
@@ -184,23 +186,39 @@ class CellBuilder {
   }
 
   // Inside area of the face on plane p of axis a, spanning cell (j, k) on axes (a+1, a+2).
-  double face_area(int a, std::int64_t p, std::int64_t j, std::int64_t k) const {
+  // `plus`: the low-face sums of the cell above the face (null when there are none).
+  double face_area(int a, std::int64_t p, std::int64_t j, std::int64_t k, const LowFaces* plus) const {
     const int b = next_axis(a), c = next_axis(b);
     const double hb = grid_.plane[b][j + 1] - grid_.plane[b][j], hc = grid_.plane[c][k + 1] - grid_.plane[c][k];
     // Boundary edges at u = h_u (line along c) and v = h_v (line along b); u = 0, v = 0 add nothing.
     double twice = hb * crossings_.edge_length(grid_, c, p, j + 1, k) + hc * crossings_.edge_length(grid_, b, k + 1, p, j);
     double wall = 0;
-    if (p < grid_.dims[a]) {
-      std::array<std::int64_t, 3> plus{};
-      plus[a] = p, plus[b] = j, plus[c] = k;
-      const CellId id = grid_.cell_id(plus[0], plus[1], plus[2]);
-      auto it = std::lower_bound(lows_.begin(), lows_.end(), id, [](const LowFaces& l, CellId x) { return l.cell < x; });
-      if (it != lows_.end() && it->cell == id) {
-        twice += it->green[a];
-        wall = it->wall[a];
-      }
+    if (plus) {
+      twice += plus->green[a];
+      wall = plus->wall[a];
     }
     return 0.5 * twice - wall;
+  }
+
+  // Cursors into lows_ for cells taken in increasing order: at[0] for the cell itself, at[1 + a]
+  // for its upper neighbour along a. Each target grows with the cell, so a cursor only moves
+  // forward (a binary search per face took a tenth of the stage).
+  struct LowCursors {
+    std::array<std::size_t, 4> at{};
+  };
+
+  LowCursors low_cursors(CellId first) const {
+    LowCursors c;
+    for (int k = 0; k < 4; ++k) {
+      const CellId id = first + (k == 0 ? 0 : stride_[k - 1]);
+      c.at[k] = std::size_t(std::lower_bound(lows_.begin(), lows_.end(), id, [](const LowFaces& l, CellId x) { return l.cell < x; }) - lows_.begin());
+    }
+    return c;
+  }
+
+  const LowFaces* low_of(std::size_t& at, CellId id) const {
+    while (at < lows_.size() && lows_[at].cell < id) ++at;
+    return at < lows_.size() && lows_[at].cell == id ? &lows_[at] : nullptr;
   }
 
   // The records in cell order: one for every cell with kept pieces, handed walls or low faces.
@@ -234,7 +252,8 @@ class CellBuilder {
   }
 
   CutCell finish_cell(const RecordSpan& span, const std::vector<ClipChunk>& clipped, const std::vector<Piece>& moved,
-                      const std::vector<std::size_t>& point_at, std::size_t first_face, std::vector<BodyFace>& faces) const {
+                      const std::vector<std::size_t>& point_at, std::size_t first_face, std::vector<BodyFace>& faces,
+                      LowCursors& lows) const {
     const CellId id = span.cell;
     const auto idx = grid_.cell_index(id);
     const double wx = grid_.width(0, idx[0]), wy = grid_.width(1, idx[1]), wz = grid_.width(2, idx[2]);
@@ -260,10 +279,12 @@ class CellBuilder {
     for (std::size_t p = span.begin; p < span.end; ++p)
       if (!pieces[p].moved) add(pieces[p], point_at[span.chunk]);
     for (std::size_t p = span.moved_begin; p < span.moved_end; ++p) add(moved[p], 0);  // their points are placed already
+    const LowFaces* own = low_of(lows.at[0], id);
     for (int a = 0; a < 3; ++a) {
       const int u = next_axis(a), v = next_axis(u);
-      const double lo = face_area(a, idx[a], idx[u], idx[v]);
-      const double hi = face_area(a, idx[a] + 1, idx[u], idx[v]);
+      const LowFaces* above = idx[a] + 1 < grid_.dims[a] ? low_of(lows.at[1 + a], id + stride_[a]) : nullptr;
+      const double lo = face_area(a, idx[a], idx[u], idx[v], own);
+      const double hi = face_area(a, idx[a] + 1, idx[u], idx[v], above);
       const double full = grid_.width(u, idx[u]) * grid_.width(v, idx[v]);
       cell.af[2 * a] = lo / full;
       cell.af[2 * a + 1] = hi / full;
@@ -276,10 +297,7 @@ class CellBuilder {
     cell.vf = three_v / 3 / volume;
     cell.closure = norm(closure) / std::cbrt(volume * volume);
     cell.cut = cut;
-    {
-      auto it = std::lower_bound(lows_.begin(), lows_.end(), id, [](const LowFaces& l, CellId x) { return l.cell < x; });
-      cell.exact_decisions = it != lows_.end() && it->cell == id && it->degenerate;
-    }
+    cell.exact_decisions = own && own->degenerate;
     if (!cut) cell.vf = cell.vf > 0.5 ? 1.0 : 0.0;
     // Topology never rests on rounded points here (every decision is an exact predicate), so the
     // only place round-off can hurt is cancellation: a thin remain computed as the difference of
