@@ -2,6 +2,7 @@
 // Cut cells of one body: clipping of the candidate cells (body faces) and the fractions by
 // dimension, edges -> faces -> cells, so that a face shared by two cells has one value
 // (DESIGN.md "Fractions by dimension"), with the wall rule for surfaces lying on grid planes.
+#include <cutcell/buffer.hpp>
 #include <cutcell/candidates.hpp>
 #include <cutcell/crossings.hpp>
 #include <cutcell/grid.hpp>
@@ -41,9 +42,9 @@ struct CutCell {
 
 struct BodyCells {
   int body = 0;
-  std::vector<CutCell> cells;   // sorted by cell id
-  std::vector<BodyFace> faces;  // grouped by cell, in cell order
-  std::vector<Vec3> points;
+  std::vector<CutCell> cells;  // sorted by cell id
+  Buffer<BodyFace> faces;      // grouped by cell, in cell order
+  Buffer<Vec3> points;
   std::vector<CellTriangle> candidates;  // cell-triangle pairs the scan conversion proposed
 };
 

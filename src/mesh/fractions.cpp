@@ -252,7 +252,7 @@ class CellBuilder {
   }
 
   CutCell finish_cell(const RecordSpan& span, const std::vector<ClipChunk>& clipped, const std::vector<Piece>& moved,
-                      const std::vector<std::size_t>& point_at, std::size_t first_face, std::vector<BodyFace>& faces,
+                      const std::vector<std::size_t>& point_at, std::size_t first_face, Buffer<BodyFace>& faces,
                       LowCursors& lows) const {
     const CellId id = span.cell;
     const auto idx = grid_.cell_index(id);

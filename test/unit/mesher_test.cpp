@@ -312,7 +312,7 @@ TEST(Threads, ParallelSortSortsAndKeepsEqualsInTheSameOrderForAnyCount) {
 TEST(Threads, ResultsAreBitIdenticalForAnyThreadCount) {
   const auto m = transformed(torus({0, 0, 0}, 1.0, 0.35, 24, 48), rotation({1, 2, 0}, 0.4), {0.01, 0.02, 0.03});
   std::vector<std::vector<io::CellFractions>> runs;
-  std::vector<std::vector<Vec3>> points;
+  std::vector<Buffer<Vec3>> points;
   for (int threads : {1, 2, 3, 7}) {
     MeshSettings s;
     s.grid = cells_grid(60000);
