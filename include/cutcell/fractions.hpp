@@ -44,6 +44,9 @@ struct BodyCells {
   int body = 0;
   std::vector<CutCell> cells;  // sorted by cell id
   Buffer<BodyFace> faces;      // grouped by cell, in cell order
+  // Face f's corners are points[f.first_point, f.first_point + f.point_count). Each clip chunk
+  // has its own stretch, sized for the most its candidates can give: the rest of a stretch is
+  // never written (and never read), so the array is larger than its used part.
   Buffer<Vec3> points;
   std::vector<CellTriangle> candidates;  // cell-triangle pairs the scan conversion proposed
 };

@@ -322,11 +322,14 @@ void write_surface_vtp(const MeshResult& r, std::ostream& o) {
 void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ostream& out) {
   Sink o(out);
   const Grid& g = r.grid;
-  std::vector<std::uint64_t> face_base(r.cells.size()), point_base(r.cells.size());
+  // Points are written face by face (BodyCells::points has unused stretches between the clip
+  // chunks' parts), so a face's first point in the file is the running count.
+  std::vector<std::uint64_t> face_base(r.cells.size());
   std::uint64_t faces = 0, points = 0;
   for (std::size_t b = 0; b < r.cells.size(); ++b) {
-    face_base[b] = faces, point_base[b] = points;
-    faces += r.cells[b].faces.size(), points += r.cells[b].points.size();
+    face_base[b] = faces;
+    faces += r.cells[b].faces.size();
+    for (const auto& f : r.cells[b].faces) points += f.point_count;
   }
   o.bytes("CUTCELL1", 8);
   put(o, std::uint32_t(1));
@@ -350,17 +353,20 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
     put(o, c.face_count);
     put(o, std::uint32_t(0));
   }
+  std::uint64_t first_point = 0;
   for (std::size_t b = 0; b < r.cells.size(); ++b)
     for (const auto& f : r.cells[b].faces) {
       put(o, std::uint32_t(r.cells[b].body));
       put(o, f.facet);
-      put(o, point_base[b] + f.first_point);
+      put(o, first_point);
+      first_point += f.point_count;
       put(o, f.point_count);
       put(o, std::uint32_t(0));
       for (double v : f.vector_area) put(o, v);
     }
   for (const auto& bc : r.cells)
-    for (const auto& p : bc.points) put(o, p + r.frame);
+    for (const auto& f : bc.faces)
+      for (std::uint32_t k = 0; k < f.point_count; ++k) put(o, bc.points[f.first_point + k] + r.frame);
   o.flush();
 }
 

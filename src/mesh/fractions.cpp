@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 namespace cutcell::mesh {
 namespace {
@@ -39,7 +41,8 @@ int coplanar_axis(const TriangleView& t, const std::array<double, 3>& low) {
 struct ClipChunk {
   std::vector<Piece> pieces;
   std::vector<LowFaces> lows;
-  std::vector<Vec3> points;
+  Vec3* points;           // this chunk's stretch of BodyCells::points
+  std::uint64_t next_point;  // index in BodyCells::points of the next point
 };
 
 // A cell that gets a record. Its pieces after the wall rule: those it kept, in
@@ -71,13 +74,18 @@ class CellBuilder {
       if (i < candidates.size()) bounds.push_back(i);
     }
     bounds.push_back(candidates.size());
+    // Each chunk writes its polygons' points straight into its own stretch of out.points, room for
+    // the most a candidate can give (a triangle cut by six planes has at most nine corners): they
+    // are never copied, and what a stretch does not use is never touched, so it takes no memory.
+    out.points.resize(kMostPoints * candidates.size());
     std::vector<ClipChunk> clipped(bounds.size() - 1);
     parallel_for(clipped.size(), threads, [&](std::size_t c) {
       // Reserved from the candidates (pages are only touched when used): growing these vectors
       // copied them and made the threads wait on the kernel's page faults.
       const std::size_t n = bounds[c + 1] - bounds[c];
       clipped[c].pieces.reserve(n);
-      clipped[c].points.reserve(8 * n);
+      clipped[c].points = out.points.data();
+      clipped[c].next_point = kMostPoints * bounds[c];
       clipped[c].lows.reserve(n);
       ClippedPolygon poly, scratch;
       for (std::size_t b = bounds[c]; b < bounds[c + 1];) {
@@ -87,30 +95,21 @@ class CellBuilder {
         b = e;
       }
     });
-    // The points are concatenated in chunk order, side by side (copied one after the other they
-    // took a fifth of the stage on two threads). The pieces stay in their chunks: the records are
-    // made from them where they are, and written straight into the output arrays (a concatenated
-    // copy of the pieces was 80 bytes a body face of fresh memory, which the kernel has to zero).
-    std::vector<std::size_t> point_at{0}, low_at{0};
+    // The pieces stay in their chunks: the records are made from them where they are, and written
+    // straight into the output arrays (a concatenated copy of the pieces was 80 bytes a body face
+    // of fresh memory, which the kernel has to zero).
+    std::vector<std::size_t> low_at{0};
     std::vector<Piece> moved;  // walls handed to the lower cell: few, and out of cell order
     for (const auto& chunk : clipped) {
-      for (auto p : chunk.pieces)
-        if (p.moved) {
-          p.face.first_point += point_at.back();
-          moved.push_back(p);
-        }
-      point_at.push_back(point_at.back() + chunk.points.size());
+      for (const auto& p : chunk.pieces)
+        if (p.moved) moved.push_back(p);
       low_at.push_back(low_at.back() + chunk.lows.size());
     }
     std::stable_sort(moved.begin(), moved.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
-    out.points.resize(point_at.back());
     lows_.resize(low_at.back());
     parallel_for(clipped.size(), threads, [&](std::size_t c) {
-      auto& chunk = clipped[c];
-      std::copy(chunk.points.begin(), chunk.points.end(), out.points.begin() + std::ptrdiff_t(point_at[c]));
-      std::copy(chunk.lows.begin(), chunk.lows.end(), lows_.begin() + std::ptrdiff_t(low_at[c]));
-      chunk.points = {};
-      chunk.lows = {};
+      std::copy(clipped[c].lows.begin(), clipped[c].lows.end(), lows_.begin() + std::ptrdiff_t(low_at[c]));
+      clipped[c].lows = {};
     });
     // (pieces, low faces, crossings) -> (fractions). A cell whose pieces all moved away by the
     // wall rule still gets a record: its low node lies in the solid but the cell does not.
@@ -124,13 +123,14 @@ class CellBuilder {
       if (span_bounds[c] == span_bounds[c + 1]) return;
       LowCursors lows = low_cursors(spans[span_bounds[c]].cell);
       for (std::size_t s = span_bounds[c]; s < span_bounds[c + 1]; ++s)
-        out.cells[s] = finish_cell(spans[s], clipped, moved, point_at, face_at[s], out.faces, lows);
+        out.cells[s] = finish_cell(spans[s], clipped, moved, face_at[s], out.faces, lows);
     });
     return out;
   }
 
  private:
   static constexpr std::size_t kGrain = 2048;
+  static constexpr std::size_t kMostPoints = 9;  // corners of a triangle clipped by a box
   // About 16 chunks, so that large grids give each chunk buffers of megabytes: those get huge
   // pages (src/cli/large_pages.cpp), where thousands of small ones each faulted in page by page
   // (100,000 faults at 16 million cells). The grain does not depend on the thread count: neither
@@ -150,8 +150,9 @@ class CellBuilder {
       const TriangleView t = TriangleView::of(body_.mesh, tri);
       if (!clip_triangle_to_cell(grid_, t, idx, poly, scratch)) continue;
       any = true;
-      Piece piece{id, BodyFace{id, tri, body_.mesh.facet[tri], out.points.size(), std::uint32_t(poly.vertices.size()), {}}, 0, false, false};
+      Piece piece{id, BodyFace{id, tri, body_.mesh.facet[tri], out.next_point, std::uint32_t(poly.vertices.size()), {}}, 0, false, false};
       const std::size_t n = poly.vertices.size();
+      if (n > kMostPoints) throw std::logic_error("a clipped triangle with " + std::to_string(n) + " corners");
       Vec3 s{0, 0, 0};
       for (std::size_t k = 0; k < n; ++k) {
         const Vec3 q0 = poly.vertices[k].p - low;
@@ -162,7 +163,7 @@ class CellBuilder {
           const int a = sup.plane_axis, u = next_axis(a), v = next_axis(u);
           lf.green[a] += q0[u] * q1[v] - q0[v] * q1[u];
         }
-        out.points.push_back(poly.vertices[k].p);
+        out.points[out.next_point++] = poly.vertices[k].p;
       }
       piece.face.vector_area = s;
       piece.p_dot_s = dot(poly.vertices[0].p - low, s);
@@ -252,7 +253,7 @@ class CellBuilder {
   }
 
   CutCell finish_cell(const RecordSpan& span, const std::vector<ClipChunk>& clipped, const std::vector<Piece>& moved,
-                      const std::vector<std::size_t>& point_at, std::size_t first_face, Buffer<BodyFace>& faces,
+                      std::size_t first_face, Buffer<BodyFace>& faces,
                       LowCursors& lows) const {
     const CellId id = span.cell;
     const auto idx = grid_.cell_index(id);
@@ -266,9 +267,8 @@ class CellBuilder {
     Vec3 closure{0, 0, 0};
     bool cut = false;
     std::size_t f = first_face;
-    auto add = [&](const Piece& piece, std::size_t point_offset) {
-      faces[f] = piece.face;
-      faces[f++].first_point += point_offset;
+    auto add = [&](const Piece& piece) {
+      faces[f++] = piece.face;
       three_v += piece.p_dot_s;
       magnitude += std::abs(piece.p_dot_s);
       closure = closure + piece.face.vector_area;
@@ -277,8 +277,8 @@ class CellBuilder {
     };
     const auto& pieces = clipped[span.chunk].pieces;
     for (std::size_t p = span.begin; p < span.end; ++p)
-      if (!pieces[p].moved) add(pieces[p], point_at[span.chunk]);
-    for (std::size_t p = span.moved_begin; p < span.moved_end; ++p) add(moved[p], 0);  // their points are placed already
+      if (!pieces[p].moved) add(pieces[p]);
+    for (std::size_t p = span.moved_begin; p < span.moved_end; ++p) add(moved[p]);
     const LowFaces* own = low_of(lows.at[0], id);
     for (int a = 0; a < 3; ++a) {
       const int u = next_axis(a), v = next_axis(u);

@@ -312,14 +312,16 @@ TEST(Threads, ParallelSortSortsAndKeepsEqualsInTheSameOrderForAnyCount) {
 TEST(Threads, ResultsAreBitIdenticalForAnyThreadCount) {
   const auto m = transformed(torus({0, 0, 0}, 1.0, 0.35, 24, 48), rotation({1, 2, 0}, 0.4), {0.01, 0.02, 0.03});
   std::vector<std::vector<io::CellFractions>> runs;
-  std::vector<Buffer<Vec3>> points;
+  std::vector<std::vector<Vec3>> points;  // of the body faces, in face order
   for (int threads : {1, 2, 3, 7}) {
     MeshSettings s;
     s.grid = cells_grid(60000);
     s.threads = threads;
     const auto r = mesh_bodies({make_body(m)}, s, silent());
     runs.push_back(io::merged_fractions(r));
-    points.push_back(r.cells[0].points);
+    auto& p = points.emplace_back();
+    for (const auto& f : r.cells[0].faces) p.insert(p.end(), r.cells[0].points.begin() + std::ptrdiff_t(f.first_point),
+                                                    r.cells[0].points.begin() + std::ptrdiff_t(f.first_point + f.point_count));
   }
   for (std::size_t k = 1; k < runs.size(); ++k) {
     ASSERT_EQ(runs[k].size(), runs[0].size());
