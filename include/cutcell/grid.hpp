@@ -25,8 +25,17 @@ struct Grid {
   double width(int a, std::int64_t i) const { return plane[a][i + 1] - plane[a][i]; }
   double cell_volume(const std::array<std::int64_t, 3>& idx) const { return width(0, idx[0]) * width(1, idx[1]) * width(2, idx[2]); }
   // Largest i with plane[a][i] <= x (the perturbation puts a point on a plane on its + side);
-  // -1 below the grid, dims[a] at or above its last plane.
-  std::int64_t cell_of(int a, double x) const;
+  // -1 below the grid, dims[a] at or above its last plane. A guess from the spacing, corrected
+  // against the plane table, which is what decides (a binary search was 4% of a run).
+  std::int64_t cell_of(int a, double x) const {
+    const auto& p = plane[a];
+    const auto last = std::int64_t(p.size()) - 1;
+    const double guess = std::floor((x - origin[a]) / spacing[a]);
+    std::int64_t i = guess >= double(last) ? last : guess >= 0 ? std::int64_t(guess) : -1;  // NaN: -1
+    while (i < last && p[std::size_t(i + 1)] <= x) ++i;
+    while (i >= 0 && p[std::size_t(i)] > x) --i;
+    return i;
+  }
   // Node lines along axis d are indexed by their nodes on the other two axes d+1, d+2.
   std::int64_t line_count(int d) const { return (dims[next_axis(d)] + 1) * (dims[next_axis(next_axis(d))] + 1); }
   std::int64_t line_id(int d, std::int64_t n1, std::int64_t n2) const { return n1 + (dims[next_axis(d)] + 1) * n2; }

@@ -55,11 +55,6 @@ std::string describe(const Vec3& v) {
 
 }  // namespace
 
-std::int64_t Grid::cell_of(int a, double x) const {
-  const auto& p = plane[a];
-  return std::int64_t(std::upper_bound(p.begin(), p.end(), x) - p.begin()) - 1;
-}
-
 Grid grid_from(const Vec3& origin, const Vec3& spacing, const std::array<std::int64_t, 3>& dims) {
   Grid g;
   g.origin = origin;
