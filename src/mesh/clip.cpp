@@ -83,6 +83,12 @@ void clip_by_plane(const TriangleView& t, const ClippedPolygon& in, int q, doubl
   }
 }
 
+bool strictly_between(const TriangleView& t, int a, double lo, double hi) {
+  for (const Vec3* c : t.corner)
+    if (!(lo < (*c)[a] && (*c)[a] < hi)) return false;
+  return true;
+}
+
 }  // namespace
 
 void prepare_normal_signs(TriangleMesh& mesh, int threads) {
@@ -131,6 +137,9 @@ bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::a
   }
   for (int a = 0; a < 3; ++a) {
     const double lo = grid.plane[a][cell[a]], hi = grid.plane[a][cell[a] + 1];
+    // Every point of the polygon lies in the triangle, so when its corners are strictly between
+    // the two planes both passes would keep every vertex as it is (exact predicates included).
+    if (strictly_between(t, a, lo, hi)) continue;
     clip_by_plane(t, out, a, lo, +1, scratch);
     clip_by_plane(t, scratch, a, hi, -1, out);
     if (out.vertices.size() < 3) return false;
