@@ -71,10 +71,12 @@ TriangleMesh to_rounded(const ExactMesh& sm) {
     index = std::uint32_t(m.vertices.size());
     m.vertices.push_back(q);
   }
+  std::vector<std::uint32_t> index(rounded.size());
+  for (std::size_t v = 0; v < rounded.size(); ++v) index[v] = weld.find(rounded[v])->second;
   for (auto f : sm.faces()) {
     Tri t{};
     int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = weld.find(rounded[v.idx()])->second;
+    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = index[v.idx()];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;  // collapsed by rounding
     std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // orientation kept
     m.triangles.push_back(t);
