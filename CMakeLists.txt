@@ -58,6 +58,7 @@ add_library(cutcell_lib STATIC
   src/geometry/predicates.cpp
   src/geometry/topology.cpp
   src/mesh/grid.cpp
+  src/mesh/zeroed_memory.cpp
   src/mesh/crossings.cpp
   src/mesh/candidates.cpp
   src/mesh/clip.cpp

@@ -48,30 +48,43 @@ void model_bounds(const std::vector<Body>& bodies, Vec3& lo, Vec3& hi) {
       for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
 }
 
-// Non-cut cells take the state of their low corner node, which the x-line walk gives exactly.
-// Returns the volume of the cells that lie inside this body by that rule.
-double classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r) {
-  CompensatedSum inside;
-  const auto& lc = crossings.lines[0];
-  for (std::int64_t k = 0; k < g.dims[2]; ++k)
-    for (std::int64_t j = 0; j < g.dims[1]; ++j) {
-      const std::int64_t line = g.line_id(0, j, k);
-      std::int64_t next = 0;
-      const CellId row = g.cell_id(0, j, k);
-      for (std::int64_t c = lc.offset[line]; c < lc.offset[line + 1]; ++c) {
-        const auto& x = lc.crossings[c];
-        if (x.winding_before) {
-          const std::int64_t end = std::min(x.interval + 1, g.dims[0]);
-          for (std::int64_t i = next; i < end; ++i) {
-            r.type[row + i] = CellType::Inner;
-            r.body[row + i] = body_id;
-          }
-          // The row's widths telescope: the run's length is exact from the plane table.
-          if (end > next) inside.add((g.plane[0][end] - g.plane[0][next]) * g.width(1, j) * g.width(2, k));
-        }
-        next = std::max(next, x.interval + 1);
-      }
+// Runs [begin, end) of cells along the x row (j, k) whose low node lies inside, by the x-line walk.
+template <class Fn>
+void for_each_inside_run(const Grid& g, const mesh::LineCrossings& lc, std::int64_t j, std::int64_t k, Fn&& fn) {
+  const std::int64_t line = g.line_id(0, j, k);
+  std::int64_t next = 0;
+  for (std::int64_t c = lc.offset[line]; c < lc.offset[line + 1]; ++c) {
+    const auto& x = lc.crossings[c];
+    if (x.winding_before) {
+      const std::int64_t end = std::min(x.interval + 1, g.dims[0]);
+      if (end > next) fn(next, end);
     }
+    next = std::max(next, x.interval + 1);
+  }
+}
+
+// Non-cut cells take the state of their low corner node, which the x-line walk gives exactly.
+// Returns the volume of the cells that lie inside this body by that rule. The cells are written
+// side by side, layer by layer (the first write of a page is a page fault, 3 GB of them at 10^9
+// cells); the volume is summed after, on one thread, in row order as always.
+double classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r, int threads) {
+  const auto& lc = crossings.lines[0];
+  parallel_for(std::size_t(g.dims[2]), threads, [&](std::size_t k) {
+    for (std::int64_t j = 0; j < g.dims[1]; ++j) {
+      const CellId row = g.cell_id(0, j, std::int64_t(k));
+      for_each_inside_run(g, lc, j, std::int64_t(k), [&](std::int64_t begin, std::int64_t end) {
+        std::fill(r.type.begin() + row + begin, r.type.begin() + row + end, CellType::Inner);
+        std::fill(r.body.begin() + row + begin, r.body.begin() + row + end, body_id);
+      });
+    }
+  });
+  CompensatedSum inside;
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      // The row's widths telescope: the run's length is exact from the plane table.
+      for_each_inside_run(g, lc, j, k, [&](std::int64_t begin, std::int64_t end) {
+        inside.add((g.plane[0][end] - g.plane[0][begin]) * g.width(1, j) * g.width(2, k));
+      });
   return inside.value();
 }
 
@@ -205,15 +218,15 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   check_memory(r.grid);
   check_disk(r.grid, settings.output_dir, settings.file_bytes_per_cell);
   const Grid& g = r.grid;
-  r.type.assign(g.cell_count(), CellType::Outer);
-  r.body.assign(g.cell_count(), 0);
+  r.type = ZeroedArray<CellType>(std::size_t(g.cell_count()));  // all outer
+  r.body = ZeroedArray<std::uint16_t>(std::size_t(g.cell_count()));
   const auto before = geometry::predicate_counts();
   CompensatedSum fraction_volume;
   for (const auto& b : r.bodies) {
     // (body, grid) -> (crossings on every grid line)
     const auto crossings = clock.run("sections", [&] { return mesh::compute_crossings(g, b, threads); });
     // (crossings) -> (inner cells)
-    const auto inside = clock.run("classify", [&] { return classify_by_lines(g, crossings, std::uint16_t(b.id), r); });
+    const auto inside = clock.run("classify", [&] { return classify_by_lines(g, crossings, std::uint16_t(b.id), r, threads); });
     // (body, crossings) -> (cut cells: body faces and fractions)
     r.cells.push_back(clock.run("clip", [&] { return mesh::compute_body_cells(g, b, crossings, threads); }));
     auto& bc = r.cells.back();
@@ -255,10 +268,16 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
       }
     }
   }
-  for (const auto t : r.type) {
-    r.cut += t == CellType::Cut;
-    r.inner += t == CellType::Inner;
-  }
+  // Counted side by side: one pass over a byte a cell (1 GB at 10^9 cells).
+  const auto rows = chunk_bounds(r.type.size(), std::size_t(1) << 22);
+  std::vector<std::array<std::int64_t, 2>> counts(rows.size() - 1);
+  parallel_for(counts.size(), threads, [&](std::size_t c) {
+    for (std::size_t i = rows[c]; i < rows[c + 1]; ++i) {
+      counts[c][0] += r.type[i] == CellType::Cut;
+      counts[c][1] += r.type[i] == CellType::Inner;
+    }
+  });
+  for (const auto& [cut, inner] : counts) r.cut += cut, r.inner += inner;
   r.outer = g.cell_count() - r.cut - r.inner;
   r.fraction_volume = fraction_volume.value();
   return r;

@@ -40,6 +40,7 @@ struct Reporter {
   std::function<void(const std::string&)> progress;  // stage names, silenced by -q
 };
 
+// Outer is 0: MeshResult::type starts as zeros.
 enum class CellType : std::uint8_t { Outer = 0, Cut = 1, Inner = 2 };
 
 struct StageTime {
@@ -53,8 +54,8 @@ struct MeshResult {
   std::vector<geometry::BodyCheck> checks;
   geometry::UnionReport unions;
   std::vector<mesh::BodyCells> cells;  // per body, cut-cell records sorted by cell
-  std::vector<CellType> type;          // per cell
-  std::vector<std::uint16_t> body;     // per cell: body id (0 outside)
+  ZeroedArray<CellType> type;          // per cell (zero: outer)
+  ZeroedArray<std::uint16_t> body;     // per cell: body id (0 outside)
   std::int64_t cut = 0, inner = 0, outer = 0;
   std::uint64_t candidates = 0, body_faces = 0;
   double mesh_volume = 0;      // enclosed by the input surfaces
