@@ -79,21 +79,31 @@ class CellBuilder {
     // are never copied, and what a stretch does not use is never touched, so it takes no memory.
     out.points.resize(kMostPoints * candidates.size());
     std::vector<ClipChunk> clipped(bounds.size() - 1);
-    parallel_for(clipped.size(), threads, [&](std::size_t c) {
-      // Reserved from the candidates (pages are only touched when used): growing these vectors
-      // copied them and made the threads wait on the kernel's page faults.
+    // Reserved from the candidates (pages are only touched when used): growing these vectors
+    // copied them and made the threads wait on the kernel's page faults. Reserved here, on this
+    // thread: its heap holds the pages the earlier stages freed, where a worker's fresh arena
+    // would fault in new ones (the clip phase at 129,500 cells took as long on two threads as on
+    // one).
+    for (std::size_t c = 0; c < clipped.size(); ++c) {
       const std::size_t n = bounds[c + 1] - bounds[c];
       clipped[c].pieces.reserve(n);
       clipped[c].points = out.points.data();
       clipped[c].next_point = kMostPoints * bounds[c];
       clipped[c].lows.reserve(n);
+    }
+    parallel_for(clipped.size(), threads, [&](std::size_t c) {
+      // Filled on this thread's stack and moved back at the end: the chunks sit side by side in
+      // one array, and every push_back writing its vector's end next to another thread's chunk
+      // made the cache line travel between the cores with each candidate.
+      ClipChunk chunk = std::move(clipped[c]);
       ClippedPolygon poly, scratch;
       for (std::size_t b = bounds[c]; b < bounds[c + 1];) {
         std::size_t e = b;
         while (e < bounds[c + 1] && candidates[e].cell == candidates[b].cell) ++e;
-        clip_cell(candidates, b, e, clipped[c], poly, scratch);
+        clip_cell(candidates, b, e, chunk, poly, scratch);
         b = e;
       }
+      clipped[c] = std::move(chunk);
     });
     // The pieces stay in their chunks: the records are made from them where they are, and written
     // straight into the output arrays (a concatenated copy of the pieces was 80 bytes a body face
