@@ -272,10 +272,12 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   const auto rows = chunk_bounds(r.type.size(), std::size_t(1) << 22);
   std::vector<std::array<std::int64_t, 2>> counts(rows.size() - 1);
   parallel_for(counts.size(), threads, [&](std::size_t c) {
+    std::int64_t cut = 0, inner = 0;  // locals: the chunks' counters share cache lines
     for (std::size_t i = rows[c]; i < rows[c + 1]; ++i) {
-      counts[c][0] += r.type[i] == CellType::Cut;
-      counts[c][1] += r.type[i] == CellType::Inner;
+      cut += r.type[i] == CellType::Cut;
+      inner += r.type[i] == CellType::Inner;
     }
+    counts[c] = {cut, inner};
   });
   for (const auto& [cut, inner] : counts) r.cut += cut, r.inner += inner;
   r.outer = g.cell_count() - r.cut - r.inner;
