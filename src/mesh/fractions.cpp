@@ -41,8 +41,10 @@ int coplanar_axis(const TriangleView& t, const std::array<double, 3>& low) {
 struct ClipChunk {
   std::vector<Piece> pieces;
   std::vector<LowFaces> lows;
-  Vec3* points;           // this chunk's stretch of BodyCells::points
-  std::uint64_t next_point;  // index in BodyCells::points of the next point
+  // BodyCells::points: this chunk's stretch starts at kMostPoints times its first candidate, and
+  // next_point is where its next point goes.
+  Vec3* points = nullptr;
+  std::uint64_t next_point = 0;
 };
 
 // A cell that gets a record. Its pieces after the wall rule: those it kept, in
