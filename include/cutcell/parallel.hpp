@@ -51,6 +51,20 @@ void parallel_for(std::size_t chunks, int threads, Fn&& fn) {
   if (error) std::rethrow_exception(error);
 }
 
+// Calls fn(chunk, out) for every chunk of `outputs`, with `out` a local moved in from
+// outputs[chunk] and back when fn returns. The outputs sit side by side in one array: a chunk that
+// grows its vectors in place writes their end pointers next to another thread's, and the shared
+// cache line then travels between the cores with every push_back (that had halved the clip
+// stage's gain from a second thread).
+template <class T, class Fn>
+void parallel_fill(std::vector<T>& outputs, int threads, Fn&& fn) {
+  parallel_for(outputs.size(), threads, [&](std::size_t chunk) {
+    T out = std::move(outputs[chunk]);
+    fn(chunk, out);
+    outputs[chunk] = std::move(out);
+  });
+}
+
 // Splits [0, n) into chunks of about `grain` items (independent of the thread count).
 inline std::vector<std::size_t> chunk_bounds(std::size_t n, std::size_t grain) {
   std::vector<std::size_t> b{0};

@@ -113,13 +113,9 @@ std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& 
     tol[a] = 1e-6 * grid.spacing[a] + 1e-13 * (std::abs(grid.plane[a].front()) + std::abs(grid.plane[a].back()));
   const auto bounds = chunk_bounds(mesh.triangles.size(), 4096);
   std::vector<std::vector<std::uint64_t>> parts(bounds.size() - 1);
-  parallel_for(parts.size(), threads, [&](std::size_t c) {
-    // Filled here and moved into `parts` at the end: vectors side by side in one array, grown by
-    // two threads, share cache lines (see compute_body_cells).
-    std::vector<std::uint64_t> part;
+  parallel_fill(parts, threads, [&](std::size_t c, std::vector<std::uint64_t>& part) {
     Scanner scanner{grid, tol, part, {}};
     for (std::size_t t = bounds[c]; t < bounds[c + 1]; ++t) scanner.scan_triangle(mesh, std::uint32_t(t));
-    parts[c] = std::move(part);
   });
   // Each (cell, triangle) pair is unique already (triangles dedupe their own cells), so one radix
   // sort of the packed keys orders them by cell, then triangle.

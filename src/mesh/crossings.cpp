@@ -74,11 +74,7 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::size_t t_begin
 LineCrossings build_axis(const Grid& grid, const Body& body, int d, int threads) {
   const auto bounds = chunk_bounds(body.mesh.triangles.size(), 4096);
   std::vector<std::vector<RawCrossing>> parts(bounds.size() - 1);
-  parallel_for(parts.size(), threads, [&](std::size_t c) {
-    std::vector<RawCrossing> part;  // filled here, not in `parts`: see compute_body_cells (false sharing)
-    collect_axis(grid, body, d, bounds[c], bounds[c + 1], part);
-    parts[c] = std::move(part);
-  });
+  parallel_fill(parts, threads, [&](std::size_t c, std::vector<RawCrossing>& part) { collect_axis(grid, body, d, bounds[c], bounds[c + 1], part); });
   // Counting sort by line into CSR, then each line's few crossings by (interval, t).
   LineCrossings lc;
   lc.axis = d;

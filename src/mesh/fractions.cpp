@@ -41,9 +41,8 @@ int coplanar_axis(const TriangleView& t, const std::array<double, 3>& low) {
 struct ClipChunk {
   std::vector<Piece> pieces;
   std::vector<LowFaces> lows;
-  // BodyCells::points: this chunk's stretch starts at kMostPoints times its first candidate, and
-  // next_point is where its next point goes.
-  Vec3* points = nullptr;
+  // Where its next point goes in BodyCells::points: its stretch starts at kMostPoints times its
+  // first candidate.
   std::uint64_t next_point = 0;
 };
 
@@ -80,6 +79,7 @@ class CellBuilder {
     // the most a candidate can give (a triangle cut by six planes has at most nine corners): they
     // are never copied, and what a stretch does not use is never touched, so it takes no memory.
     out.points.resize(kMostPoints * candidates.size());
+    points_ = out.points.data();
     std::vector<ClipChunk> clipped(bounds.size() - 1);
     // Reserved from the candidates (pages are only touched when used): growing these vectors
     // copied them and made the threads wait on the kernel's page faults. Reserved here, on this
@@ -89,15 +89,10 @@ class CellBuilder {
     for (std::size_t c = 0; c < clipped.size(); ++c) {
       const std::size_t n = bounds[c + 1] - bounds[c];
       clipped[c].pieces.reserve(n);
-      clipped[c].points = out.points.data();
       clipped[c].next_point = kMostPoints * bounds[c];
       clipped[c].lows.reserve(n);
     }
-    parallel_for(clipped.size(), threads, [&](std::size_t c) {
-      // Filled on this thread's stack and moved back at the end: the chunks sit side by side in
-      // one array, and every push_back writing its vector's end next to another thread's chunk
-      // made the cache line travel between the cores with each candidate.
-      ClipChunk chunk = std::move(clipped[c]);
+    parallel_fill(clipped, threads, [&](std::size_t c, ClipChunk& chunk) {
       ClippedPolygon poly, scratch;
       for (std::size_t b = bounds[c]; b < bounds[c + 1];) {
         std::size_t e = b;
@@ -105,7 +100,6 @@ class CellBuilder {
         clip_cell(candidates, b, e, chunk, poly, scratch);
         b = e;
       }
-      clipped[c] = std::move(chunk);
     });
     // The pieces stay in their chunks: the records are made from them where they are, and written
     // straight into the output arrays (a concatenated copy of the pieces was 80 bytes a body face
@@ -175,7 +169,7 @@ class CellBuilder {
           const int a = sup.plane_axis, u = next_axis(a), v = next_axis(u);
           lf.green[a] += q0[u] * q1[v] - q0[v] * q1[u];
         }
-        out.points[out.next_point++] = poly.vertices[k].p;
+        points_[out.next_point++] = poly.vertices[k].p;
       }
       piece.face.vector_area = s;
       piece.p_dot_s = dot(poly.vertices[0].p - low, s);
@@ -265,8 +259,7 @@ class CellBuilder {
   }
 
   CutCell finish_cell(const RecordSpan& span, const std::vector<ClipChunk>& clipped, const std::vector<Piece>& moved,
-                      std::size_t first_face, Buffer<BodyFace>& faces,
-                      LowCursors& lows) const {
+                      std::size_t first_face, Buffer<BodyFace>& faces, LowCursors& lows) const {
     const CellId id = span.cell;
     const auto idx = grid_.cell_index(id);
     const double wx = grid_.width(0, idx[0]), wy = grid_.width(1, idx[1]), wz = grid_.width(2, idx[2]);
@@ -323,6 +316,7 @@ class CellBuilder {
   const Crossings& crossings_;
   const std::array<std::int64_t, 3> stride_;
   std::vector<LowFaces> lows_;  // sorted by cell: chunks come in cell order
+  Vec3* points_ = nullptr;      // BodyCells::points, which the clip chunks fill
 };
 
 }  // namespace

@@ -192,10 +192,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   // layers of cells, so big chunks would leave one thread with all the work.
   const auto bounds = chunk_bounds(open_cells_.size(), 256);
   std::vector<AsmSurface> parts(bounds.size() - 1);
-  parallel_for(parts.size(), resolve_threads(options_.threads), [&](std::size_t chunk) {
-  // Filled here and moved into `parts` at the end: surfaces side by side in one array, grown by
-  // two threads, would share cache lines with every polygon.
-  AsmSurface out;
+  parallel_fill(parts, resolve_threads(options_.threads), [&](std::size_t chunk, AsmSurface& out) {
   auto emit = [&](const Poly& p, SurfacePart part) {
     out.polygons.push_back({part, std::uint32_t(out.points.size()), std::uint32_t(p.size())});
     out.points.insert(out.points.end(), p.begin(), p.end());
@@ -357,7 +354,6 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       if (!tmp.empty() && fluid_at(centroid(tmp))) emit(tmp, SurfacePart::WettedWall);
     }
   }
-  parts[chunk] = std::move(out);
   });
   AsmSurface out;
   out.mesh_points = &mesh_.points;
