@@ -98,19 +98,55 @@ ExactMesh union_by_nef(const std::vector<const Body*>& group) {
   return out;
 }
 
-// Unions pairwise, the two smallest meshes first (Huffman's order): a corefinement costs about
-// the size of both inputs whether or not they meet, so the large bodies should take part in as few
-// as possible. On the casting set the inputs add up to 0.62 of those of a balanced tree in body
-// order (1.18 -> 0.68 s measured), which itself had taken 2.3 s -> 1.1 s against unioning one body
-// after the other. Ties go to the earlier mesh, so the order is fixed by the input.
-ExactMesh union_group(const std::vector<const Body*>& group, std::string& method) {
+// Which bodies of a group meet (touch, cross or hold one another), by their index in the group.
+using Meets = std::vector<std::vector<std::uint8_t>>;
+
+// Bodies that pairwise do not meet bound, side by side, exactly the union of their volumes, so one
+// mesh holding all of them is a valid operand of a corefinement and joining them costs nothing.
+// Greedy colouring, the largest bodies first: each body joins the first class none of whose bodies
+// it meets. On the casting set the four bosses, the sprue, the ribs and the gates make one class
+// and the plate and the runner another: one corefinement of 58,000 + 24 triangles instead of
+// thirteen (two of them between bosses that do not meet, each a full pass over both).
+std::vector<std::vector<std::size_t>> disjoint_classes(const std::vector<const Body*>& group, const Meets& meets) {
+  std::vector<std::size_t> order(group.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return group[a]->mesh.triangles.size() > group[b]->mesh.triangles.size(); });
+  std::vector<std::vector<std::size_t>> classes;
+  for (const std::size_t b : order) {
+    auto fits = [&](const std::vector<std::size_t>& c) { return std::none_of(c.begin(), c.end(), [&](std::size_t o) { return meets[b][o]; }); };
+    const auto it = std::find_if(classes.begin(), classes.end(), fits);
+    if (it == classes.end()) classes.push_back({b});
+    else it->push_back(b);
+  }
+  for (auto& c : classes) std::sort(c.begin(), c.end());  // input order inside a class
+  return classes;
+}
+
+ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std::size_t>& members) {
+  ExactMesh sm;
+  for (const std::size_t b : members) sm += to_exact(group[b]->mesh);
+  return sm;
+}
+
+// Unions the classes pairwise, the two smallest first (Huffman's order): a corefinement costs
+// about the size of both inputs whether or not they meet, so the large ones should take part in as
+// few as possible. Two parts none of whose bodies meet are joined without one. Ties go to the
+// earlier part, so the order is fixed by the input.
+ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets, std::string& method) {
   try {
     struct Part {
       std::size_t triangles, order;
+      std::vector<std::size_t> members;
       ExactMesh mesh;
     };
     std::vector<Part> parts;
-    for (const Body* b : group) parts.push_back({b->mesh.triangles.size(), parts.size(), to_exact(b->mesh)});
+    for (auto& members : disjoint_classes(group, meets)) {
+      std::size_t triangles = 0;
+      for (const std::size_t b : members) triangles += group[b]->mesh.triangles.size();
+      ExactMesh mesh = to_exact(group, members);
+      parts.push_back({triangles, parts.size(), std::move(members), std::move(mesh)});
+    }
     std::size_t next_order = parts.size();
     auto smallest = [&] {
       const auto it = std::min_element(parts.begin(), parts.end(), [](const Part& a, const Part& b) {
@@ -120,10 +156,24 @@ ExactMesh union_group(const std::vector<const Body*>& group, std::string& method
       parts.erase(it);
       return p;
     };
+    auto any_meet = [&](const Part& a, const Part& b) {
+      for (const std::size_t i : a.members)
+        for (const std::size_t j : b.members)
+          if (meets[i][j]) return true;
+      return false;
+    };
     while (parts.size() > 1) {
       Part a = smallest(), b = smallest();
-      Part u{0, next_order++, {}};
-      if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, u.mesh)) throw std::runtime_error("non-manifold result");
+      const bool meet = any_meet(a, b);
+      Part u{0, next_order++, std::move(a.members), {}};
+      u.members.insert(u.members.end(), b.members.begin(), b.members.end());
+      if (meet) {
+        if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, u.mesh)) throw std::runtime_error("non-manifold result");
+
+      } else {
+        u.mesh = std::move(a.mesh);
+        u.mesh += b.mesh;
+      }
       u.triangles = u.mesh.number_of_faces();
       parts.push_back(std::move(u));
     }
@@ -245,17 +295,24 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
   for (std::size_t k = 0; k < pairs.size(); ++k)
     if (meet[k]) parent[find_root(parent, pairs[k].first)] = find_root(parent, pairs[k].second);
   std::vector<Body> out;
+  std::vector<std::size_t> place(bodies.size());  // a body's index in its group
   for (std::uint32_t root = 0; root < bodies.size(); ++root) {
     std::vector<const Body*> group;
     for (std::uint32_t i = 0; i < bodies.size(); ++i)
-      if (find_root(parent, i) == root) group.push_back(&bodies[i]);
+      if (find_root(parent, i) == root) place[i] = group.size(), group.push_back(&bodies[i]);
     if (group.empty()) continue;
     if (group.size() == 1) {
       out.push_back(*group.front());
       continue;
     }
+    Meets meets(group.size(), std::vector<std::uint8_t>(group.size()));
+    for (std::size_t k = 0; k < pairs.size(); ++k)
+      if (meet[k] && find_root(parent, pairs[k].first) == root) {
+        const std::size_t i = place[pairs[k].first], j = place[pairs[k].second];
+        meets[i][j] = meets[j][i] = 1;
+      }
     std::string method;
-    const ExactMesh exact = union_group(group, method);
+    const ExactMesh exact = union_group(group, meets, method);
     TriangleMesh rounded = to_rounded(exact);  // first: see to_rounded()
     const double union_volume = interval_volume(exact);
     double sum = 0;

@@ -177,6 +177,22 @@ TEST(Union, BodiesTouchingAlongAnEdgeStaySeparate) {
   expect_consistent(r);
 }
 
+// A chain A-B-C with D inside C: A and C do not meet, nor do B and D, so each pair shares one mesh
+// in the corefinement (bodies that meet must not). Wrongly joined bodies would count the overlaps
+// twice (volume 4.625) or leave a nested shell.
+TEST(Union, BodiesThatDoNotMeetShareAnOperandOfTheCorefinement) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {2, 1, 1}), 1, "a"), make_body(box({1.5, 0.25, 0.25}, {3.5, 0.75, 0.75}), 2, "b"),
+                           make_body(box({3, 0, 0}, {5, 1, 1}), 3, "c"), make_body(box({4, 0.2, 0.2}, {4.5, 0.4, 0.4}), 4, "d")};
+  const auto r = mesh_bodies(bodies, cells_grid(20000), silent());
+  ASSERT_EQ(r.bodies.size(), 1u);
+  ASSERT_EQ(r.unions.groups.size(), 1u);
+  EXPECT_EQ(r.unions.groups[0].method, "corefinement");
+  EXPECT_EQ(r.checks[0].shells, 1u);
+  EXPECT_NEAR(r.mesh_volume, 4.25, 1e-12);
+  EXPECT_NEAR(r.unions.groups[0].exact_volume, 4.25, 1e-12);
+  expect_consistent(r);
+}
+
 // The corefinement leaves its vertices and faces in an order that follows the heap's history;
 // the union is put in a canonical order (vertices sorted, each triangle from its smallest vertex,
 // triangles sorted), so the same bodies give the same mesh whatever was allocated before.
