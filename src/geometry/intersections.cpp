@@ -42,11 +42,35 @@ using Point = detail::Kernel::Point_3;
 // same; the default (10) made validating fandisk_large 25% slower here.
 constexpr std::ptrdiff_t kCutoff = 2000;
 
-Box box_of(const TriangleMesh& m, std::uint32_t t) {
+// The order in which the boxes hold the axes. CGAL's box intersection splits on a box's last
+// coordinate, then on the middle one, and sweeps along the first; the axis along which the boxes
+// overlap most does least harm in the middle, where it is only compared (a cylinder's cap is a
+// fan of triangles at one height). The overlap along an axis is estimated by the boxes' extents
+// over the model's: validating the casting set took 0.14 -> 0.105 s on one thread, the pulley
+// 0.075 -> 0.066 s (best of 5; the other orders measured no better).
+using Axes = std::array<int, 3>;
+Axes box_axes(const TriangleMesh& m) {
+  std::array<double, 3> extents{}, lo, hi;
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = m.vertices.front()[a];
+  for (const auto& v : m.vertices)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  for (const auto& t : m.triangles)
+    for (int a = 0; a < 3; ++a) {
+      const double x = m.vertices[t[0]][a], y = m.vertices[t[1]][a], z = m.vertices[t[2]][a];
+      extents[a] += std::max({x, y, z}) - std::min({x, y, z});
+    }
+  int worst = 0;
+  for (int a = 1; a < 3; ++a)
+    if (extents[a] * (hi[worst] - lo[worst]) > extents[worst] * (hi[a] - lo[a])) worst = a;
+  return {next_axis(worst), worst, next_axis(next_axis(worst))};
+}
+
+Box box_of(const TriangleMesh& m, std::uint32_t t, const Axes& axes) {
   double lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = hi[a] = m.vertices[m.triangles[t][0]][a];
-    for (int c = 1; c < 3; ++c) lo[a] = std::min(lo[a], m.vertices[m.triangles[t][c]][a]), hi[a] = std::max(hi[a], m.vertices[m.triangles[t][c]][a]);
+  for (int b = 0; b < 3; ++b) {
+    const int a = axes[b];
+    lo[b] = hi[b] = m.vertices[m.triangles[t][0]][a];
+    for (int c = 1; c < 3; ++c) lo[b] = std::min(lo[b], m.vertices[m.triangles[t][c]][a]), hi[b] = std::max(hi[b], m.vertices[m.triangles[t][c]][a]);
   }
   return Box(lo, hi, t);
 }
@@ -217,7 +241,8 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
   const PairTest test(mesh);
   std::vector<Box> all;
   all.reserve(mesh.triangles.size());
-  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t));
+  const Axes axes = box_axes(mesh);
+  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t, axes));
   std::vector<Box> query;  // with `changed`: pairs of unchanged triangles cannot intersect
   if (changed)
     for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t)
