@@ -65,7 +65,45 @@ class ShapeMapper {
   std::vector<Vec3> face_centroid_;      // per entry of faces_
 };
 
+// Distinct positions and their ids (0, 1, ... in the order first seen), in an open-addressing
+// table: equal coordinates (-0.0 and 0.0 too) give the same id.
+class PositionTable {
+ public:
+  explicit PositionTable(std::size_t expected);
+  std::uint32_t insert(const Vec3& p);  // the id of p, a new one if p is new
+  std::uint32_t find(const Vec3& p) const;  // the id of p, or kNone
+  std::uint32_t size() const { return std::uint32_t(positions_.size()); }
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+
+ private:
+  std::size_t slot_of(const Vec3& p) const;
+  std::vector<std::uint32_t> slots_;  // id + 1, 0 = empty
+  std::vector<Vec3> positions_;
+  std::size_t mask_;
+};
+
+// Welds the corners of mapped surfaces by exact position. The mesh's points (the corners of
+// in_mesh polygons) are entered once; a step then enters only the points it made. A sort of every
+// corner of every step was 13 ms of the 22 ms a step spent on the quality figures at 129,500
+// cells (casting set, 2 threads), four times the mapping itself.
+class PointWeld {
+ public:
+  // `mesh_points` is the array in_mesh polygons index (AsmSurface::mesh_points); it must outlive
+  // the weld. Empty: surfaces without in_mesh polygons only.
+  explicit PointWeld(const std::vector<Vec3>& mesh_points);
+  // One id per polygon corner, polygons in order: two corners have the same id iff they are at
+  // the same position.
+  std::vector<std::uint32_t> corner_ids(const AsmSurface& s) const;
+
+ private:
+  const std::vector<Vec3>* mesh_points_;
+  PositionTable mesh_;
+  std::vector<std::uint32_t> id_of_;  // per mesh point
+};
+
 // The enclosed volume and the open edges of a mapped surface (not part of the timed mapping).
+void measure_quality(AsmSurface& s, const Vec3& origin, const PointWeld& weld, int threads = 0);
+// The same, welding every corner from scratch.
 void measure_quality(AsmSurface& s, const Vec3& origin, int threads = 0);
 
 void write_asm_vtp(const std::string& path, const AsmSurface& s);

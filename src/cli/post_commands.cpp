@@ -119,11 +119,12 @@ int asm_command(const std::vector<std::string>& args) {
   if (!std::filesystem::is_directory(dir)) fail(ErrorKind::BadInput, dir + ": cannot create output folder");
   reuse_freed_memory();
   const post::ShapeMapper mapper(mesh, options);
+  const post::PointWeld weld(mesh.points);
   std::vector<std::string> names;
   double total = 0;
   for (std::size_t k = 0; k < fills.size(); ++k) {
     auto surface = mapper.map(fills[k]);
-    post::measure_quality(surface, mesh.grid.origin, options.threads);
+    post::measure_quality(surface, mesh.grid.origin, weld, options.threads);
     total += surface.seconds;
     char name[64];
     std::snprintf(name, sizeof name, "asm_%04zu", k + 1);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <stdexcept>
 
 namespace cutcell::post {
 namespace {
@@ -391,45 +392,107 @@ AsmSurface AsmSurface::flattened() const {
   return flat;
 }
 
-void measure_quality(AsmSurface& surface, const Vec3& o, int threads) {
-  // On the flat copy: points are welded by position, wherever they are stored.
-  AsmSurface flat = surface.flattened();
-  AsmSurface& out = flat;
-  // Points are welded by exact coordinates: a sort of (point, index) pairs held together (an
-  // index sort with indirect compares was most of the command's time per step).
-  struct Keyed {
-    Vec3 p;
-    std::uint32_t index;
-  };
-  std::vector<Keyed> order(out.points.size());
-  for (std::uint32_t k = 0; k < order.size(); ++k) order[k] = {out.points[k], k};
-  parallel_sort(order, [](const Keyed& a, const Keyed& b) { return a.p < b.p; }, resolve_threads(threads));
-  std::vector<std::uint32_t> id(out.points.size());
-  for (std::size_t k = 0, next = 0; k < order.size(); ++k) {
-    if (k > 0 && order[k].p != order[k - 1].p) ++next;
-    id[order[k].index] = std::uint32_t(next);
+PositionTable::PositionTable(std::size_t expected) {
+  std::size_t n = 16;
+  while (n < 2 * expected) n *= 2;  // at most half full
+  slots_.assign(n, 0);
+  mask_ = n - 1;
+  positions_.reserve(expected);
+}
+
+std::size_t PositionTable::slot_of(const Vec3& p) const {
+  std::uint64_t h = 0x9e3779b97f4a7c15ull;
+  for (double x : p) {
+    x += 0.0;  // -0.0 hashes as 0.0
+    std::uint64_t b;
+    std::memcpy(&b, &x, sizeof b);
+    h = (h ^ b) * 0xbf58476d1ce4e5b9ull;
+    h ^= h >> 31;
   }
-  std::vector<std::uint64_t> edges;  // (lower id << 32) | higher id
-  double six_v = 0;
-  for (const auto& poly : out.polygons) {
-    for (std::uint32_t k = 1; k + 1 < poly.count; ++k)
-      six_v += dot(out.points[poly.first] - o, cross(out.points[poly.first + k] - o, out.points[poly.first + k + 1] - o));
-    for (std::uint32_t k = 0; k < poly.count; ++k) {
-      const auto a = id[poly.first + k], b = id[poly.first + (k + 1) % poly.count];
-      if (a != b) edges.push_back(std::uint64_t(std::min(a, b)) << 32 | std::max(a, b));
+  return std::size_t(h) & mask_;
+}
+
+std::uint32_t PositionTable::insert(const Vec3& p) {
+  if (2 * (positions_.size() + 1) > slots_.size()) {  // grow: re-enter every position
+    PositionTable bigger(2 * positions_.size() + 2);
+    for (const auto& q : positions_) bigger.insert(q);
+    *this = std::move(bigger);
+  }
+  for (std::size_t s = slot_of(p);; s = (s + 1) & mask_) {
+    if (slots_[s] == 0) {
+      positions_.push_back(p);
+      slots_[s] = std::uint32_t(positions_.size());
+      return slots_[s] - 1;
+    }
+    if (positions_[slots_[s] - 1] == p) return slots_[s] - 1;
+  }
+}
+
+std::uint32_t PositionTable::find(const Vec3& p) const {
+  for (std::size_t s = slot_of(p);; s = (s + 1) & mask_) {
+    if (slots_[s] == 0) return kNone;
+    if (positions_[slots_[s] - 1] == p) return slots_[s] - 1;
+  }
+}
+
+PointWeld::PointWeld(const std::vector<Vec3>& mesh_points) : mesh_points_(&mesh_points), mesh_(mesh_points.size() / 2) {
+  id_of_.reserve(mesh_points.size());
+  for (const auto& p : mesh_points) id_of_.push_back(mesh_.insert(p));
+}
+
+std::vector<std::uint32_t> PointWeld::corner_ids(const AsmSurface& s) const {
+  std::size_t corners = 0;
+  for (const auto& poly : s.polygons) corners += poly.count;
+  std::vector<std::uint32_t> ids(corners);
+  PositionTable made(s.points.size() / 2);  // positions the mesh does not have, numbered after its own
+  std::uint32_t at = 0;
+  for (const auto& poly : s.polygons) {
+    if (poly.in_mesh && s.mesh_points != mesh_points_) throw std::logic_error("PointWeld: the surface's mesh points are not the weld's");
+    for (std::uint32_t k = 0; k < poly.count; ++k, ++at) {
+      if (poly.in_mesh) {
+        ids[at] = id_of_[poly.first + k];
+      } else {
+        const Vec3& p = s.points[poly.first + k];
+        const std::uint32_t id = mesh_.find(p);
+        ids[at] = id != PositionTable::kNone ? id : mesh_.size() + made.insert(p);
+      }
     }
   }
-  out.enclosed_volume = six_v / 6;
-  out.open_edges = 0;
+  return ids;
+}
+
+void measure_quality(AsmSurface& s, const Vec3& o, const PointWeld& weld, int threads) {
+  const std::vector<std::uint32_t> id = weld.corner_ids(s);
+  std::vector<std::uint64_t> edges;  // (lower id << 32) | higher id
+  edges.reserve(id.size());
+  double six_v = 0;
+  std::uint32_t first = 0;  // the polygon's first corner in id
+  for (const auto& poly : s.polygons) {
+    for (std::uint32_t k = 1; k + 1 < poly.count; ++k)
+      six_v += dot(s.corner(poly, 0) - o, cross(s.corner(poly, k) - o, s.corner(poly, k + 1) - o));
+    for (std::uint32_t k = 0; k < poly.count; ++k) {
+      const auto a = id[first + k], b = id[first + (k + 1) % poly.count];
+      if (a != b) edges.push_back(std::uint64_t(std::min(a, b)) << 32 | std::max(a, b));
+    }
+    first += poly.count;
+  }
+  s.enclosed_volume = six_v / 6;
+  s.open_edges = 0;
   parallel_sort(edges, std::less<>(), resolve_threads(threads));
   for (std::size_t k = 0; k < edges.size();) {
     std::size_t e = k;
     while (e < edges.size() && edges[e] == edges[k]) ++e;
-    out.open_edges += (e - k) % 2;
+    s.open_edges += (e - k) % 2;
     k = e;
   }
-  surface.enclosed_volume = out.enclosed_volume;
-  surface.open_edges = out.open_edges;
+}
+
+void measure_quality(AsmSurface& s, const Vec3& o, int threads) {
+  AsmSurface flat = s.flattened();  // every corner in flat.points: no mesh points to weld first
+  const std::vector<Vec3> none;
+  measure_quality(flat, o, PointWeld(none), threads);
+  s.enclosed_volume = flat.enclosed_volume;
+  s.open_edges = flat.open_edges;
 }
 
 namespace {

@@ -7,6 +7,7 @@
 #include "shapes.hpp"
 
 #include <filesystem>
+#include <map>
 
 namespace cutcell::test {
 namespace {
@@ -114,6 +115,38 @@ TEST_P(Post, ShapeMappingIsTheSameForAnyThreadCount) {
   }
 }
 
+// The weld the asm command uses (the mesh's points entered once) against the weld from scratch:
+// the same figures, and corner ids that are equal exactly where the positions are.
+TEST_P(Post, QualityWithTheMeshWeldIsTheQualityFromScratch) {
+  const auto c = post_cases()[GetParam()];
+  const auto m = mesh_to_ccm(c.mesh, 129500, c.name);
+  const post::ShapeMapper mapper(m.ccm, {});
+  const post::PointWeld weld(m.ccm.points);
+  const post::LevelFiller filler(m.ccm, 2);
+  for (const double level : {c.level - 0.3, c.level, c.level + 0.3}) {
+    auto scratch = mapper.map(filler.at_level(level).fill);
+    auto welded = scratch;
+    post::measure_quality(scratch, m.ccm.grid.origin);
+    post::measure_quality(welded, m.ccm.grid.origin, weld);
+    EXPECT_EQ(welded.open_edges, scratch.open_edges) << level;
+    EXPECT_EQ(welded.enclosed_volume, scratch.enclosed_volume) << level;
+    const auto ids = weld.corner_ids(welded);
+    std::map<Vec3, std::uint32_t> id_at;
+    std::map<std::uint32_t, Vec3> at_id;
+    std::size_t k = 0, in_mesh = 0;
+    for (const auto& poly : welded.polygons) {
+      in_mesh += poly.in_mesh;
+      for (std::uint32_t j = 0; j < poly.count; ++j, ++k) {
+        const Vec3 p = welded.corner(poly, j);
+        EXPECT_EQ(id_at.try_emplace(p, ids[k]).first->second, ids[k]) << "one position, two ids";
+        EXPECT_EQ(at_id.try_emplace(ids[k], p).first->second, p) << "one id, two positions";
+      }
+    }
+    EXPECT_EQ(k, ids.size());
+    EXPECT_GT(in_mesh, 0u) << "no polygon took its corners from the mesh: the test would not test the weld";
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Shapes, Post, ::testing::Range(0, int(post_cases().size())),
                          [](const auto& info) { return post_cases()[info.param].name; });
 
@@ -132,6 +165,22 @@ TEST(Post, ShapeMappingConvergesWithRefinement) {
   EXPECT_LT(err[2], err[0]);
   EXPECT_LT(std::min(err[1], err[2]), 0.5 * err[0]);
   EXPECT_LT(err[2], 0.005);
+}
+
+TEST(Post, PositionTableNumbersDistinctPositionsInTheOrderFirstSeen) {
+  post::PositionTable table(4);  // grows many times
+  std::map<Vec3, std::uint32_t> want;
+  std::uint64_t state = 12345;
+  auto next = [&] { return (state = state * 6364136223846793005ull + 1442695040888963407ull) >> 40; };
+  for (int i = 0; i < 100000; ++i) {
+    const Vec3 p{double(next() % 50), double(next() % 50) * 0.1, double(next() % 20) - 10.0};
+    const std::uint32_t id = table.insert(p);
+    EXPECT_EQ(want.try_emplace(p, std::uint32_t(want.size())).first->second, id) << i;
+  }
+  EXPECT_EQ(table.size(), want.size());
+  for (const auto& [p, id] : want) EXPECT_EQ(table.find(p), id);
+  EXPECT_EQ(table.find({0.5, 0.25, 100}), post::PositionTable::kNone);
+  EXPECT_EQ(table.insert({-0.0, 0.0, -0.0}), table.insert({0.0, -0.0, 0.0})) << "-0.0 and 0.0 are one position";
 }
 
 TEST(Post, SequenceFillsAtConstantVolumeRate) {
