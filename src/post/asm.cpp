@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <numeric>
 #include <stdexcept>
 
 namespace cutcell::post {
@@ -502,6 +503,11 @@ void put(std::ostream& o, const T& v) {
   o.write(reinterpret_cast<const char*>(&v), sizeof v);
 }
 
+template <class T>
+void put_all(std::ostream& o, const std::vector<T>& v) {
+  o.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(T)));
+}
+
 void commit_text(const std::string& path, const std::string& text) {
   io::AtomicFile f(path);
   f.write([&](std::ostream& o) { o << text; });
@@ -525,14 +531,23 @@ void write_asm_vtp(const std::string& path, const AsmSurface& surface) {
       << "      <Polys>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"" << off[2] << "\"/>\n"
       << "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"" << off[3] << "\"/>\n      </Polys>\n"
       << "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
+    // Each array made whole and written at once: a stream write per value took as long as the
+    // quality figures (20 ms a step at 129,500 cells).
     put(o, sizes[0]);
-    o.write(reinterpret_cast<const char*>(s.points.data()), std::streamsize(sizes[0]));
+    put_all(o, s.points);
     put(o, sizes[1]);
-    for (const auto& p : s.polygons) put(o, std::uint8_t(p.part));
+    std::vector<std::uint8_t> parts(nc);
+    for (std::size_t k = 0; k < nc; ++k) parts[k] = std::uint8_t(s.polygons[k].part);
+    put_all(o, parts);
     put(o, sizes[2]);
-    for (std::int64_t i = 0; i < std::int64_t(np); ++i) put(o, i);
+    std::vector<std::int64_t> index(std::max(np, nc));
+    std::iota(index.begin(), index.begin() + std::ptrdiff_t(np), std::int64_t(0));
+    index.resize(np);
+    put_all(o, index);
     put(o, sizes[3]);
-    for (const auto& p : s.polygons) put(o, std::int64_t(p.first + p.count));
+    index.resize(nc);
+    for (std::size_t k = 0; k < nc; ++k) index[k] = std::int64_t(s.polygons[k].first + s.polygons[k].count);
+    put_all(o, index);
     o << "\n  </AppendedData>\n</VTKFile>\n";
   });
   f.commit();
