@@ -1,8 +1,10 @@
 #include <cutcell/ccm.hpp>
 #include <cutcell/error.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <vector>
 
 namespace cutcell::io {
 namespace {
@@ -37,6 +39,15 @@ class Reader {
   std::ifstream in_;
   std::uint64_t size_ = 0, pos_ = 0;
 };
+
+// A value at `at` (the file's byte order, as written), and `at` moved past it.
+template <class T>
+T take(const char*& at) {
+  T v;
+  std::memcpy(&v, at, sizeof v);
+  at += sizeof v;
+  return v;
+}
 
 }  // namespace
 
@@ -87,32 +98,40 @@ CcmMesh read_ccm(const std::string& path) {
     fail(ErrorKind::BadInput, path + ": mesh.ccm size does not match its counts (" + std::to_string(nrec) + " records, " +
                                   std::to_string(nfaces) + " body faces, " + std::to_string(npoints) + " points in " +
                                   std::to_string(left) + " bytes)");
+  // Each section is read whole and decoded from memory: a stream read per value took 0.1 s for
+  // the 29 MB of the casting set at 129,500 cells.
+  std::vector<char> block(std::size_t(std::max(nrec * 88, nfaces * 48)));
+  in.bytes(block.data(), nrec * 88);
   m.records.resize(nrec);
-  for (auto& r : m.records) {
-    r.cell = in.get<std::int64_t>();
-    r.body = in.get<std::uint32_t>();
-    r.flags = in.get<std::uint32_t>();
-    r.vf = in.get<double>();
-    for (double& a : r.af) a = in.get<double>();
-    r.first_face = in.get<std::uint64_t>();
-    r.face_count = in.get<std::uint32_t>();
-    in.get<std::uint32_t>();
+  for (std::uint64_t k = 0; k < nrec; ++k) {
+    const char* at = block.data() + 88 * k;
+    auto& r = m.records[k];
+    r.cell = take<std::int64_t>(at);
+    r.body = take<std::uint32_t>(at);
+    r.flags = take<std::uint32_t>(at);
+    r.vf = take<double>(at);
+    for (double& a : r.af) a = take<double>(at);
+    r.first_face = take<std::uint64_t>(at);
+    r.face_count = take<std::uint32_t>(at);
     if (r.cell < 0 || std::uint64_t(r.cell) >= n || r.first_face > nfaces || r.face_count > nfaces - r.first_face)
       fail(ErrorKind::BadInput, path + ": corrupt record for cell " + std::to_string(r.cell));
   }
+  in.bytes(block.data(), nfaces * 48);
   m.faces.resize(nfaces);
-  for (auto& f : m.faces) {
-    f.body = in.get<std::uint32_t>();
-    f.facet = in.get<std::uint32_t>();
-    f.first_point = in.get<std::uint64_t>();
-    f.point_count = in.get<std::uint32_t>();
-    in.get<std::uint32_t>();
-    for (double& v : f.vector_area) v = in.get<double>();
+  for (std::uint64_t k = 0; k < nfaces; ++k) {
+    const char* at = block.data() + 48 * k;
+    auto& f = m.faces[k];
+    f.body = take<std::uint32_t>(at);
+    f.facet = take<std::uint32_t>(at);
+    f.first_point = take<std::uint64_t>(at);
+    f.point_count = take<std::uint32_t>(at);
+    at += 4;  // padding
+    for (double& v : f.vector_area) v = take<double>(at);
     if (f.first_point > npoints || f.point_count > npoints - f.first_point || f.point_count < 3) fail(ErrorKind::BadInput, path + ": corrupt body face");
   }
+  static_assert(sizeof(Vec3) == 24, "points are read as three doubles each");
   m.points.resize(npoints);
-  for (auto& p : m.points)
-    for (double& v : p) v = in.get<double>();
+  in.bytes(m.points.data(), 24 * npoints);
   return m;
 }
 
