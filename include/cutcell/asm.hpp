@@ -102,9 +102,9 @@ class PointWeld {
 };
 
 // The enclosed volume and the open edges of a mapped surface (not part of the timed mapping).
-void measure_quality(AsmSurface& s, const Vec3& origin, const PointWeld& weld, int threads = 0);
+void measure_quality(AsmSurface& s, const Vec3& origin, const PointWeld& weld);
 // The same, welding every corner from scratch.
-void measure_quality(AsmSurface& s, const Vec3& origin, int threads = 0);
+void measure_quality(AsmSurface& s, const Vec3& origin);
 
 void write_asm_vtp(const std::string& path, const AsmSurface& s);
 void write_asm_ply(const std::string& path, const AsmSurface& s);

@@ -124,7 +124,7 @@ int asm_command(const std::vector<std::string>& args) {
   double total = 0;
   for (std::size_t k = 0; k < fills.size(); ++k) {
     auto surface = mapper.map(fills[k]);
-    post::measure_quality(surface, mesh.grid.origin, weld, options.threads);
+    post::measure_quality(surface, mesh.grid.origin, weld);
     total += surface.seconds;
     char name[64];
     std::snprintf(name, sizeof name, "asm_%04zu", k + 1);

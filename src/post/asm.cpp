@@ -462,36 +462,55 @@ std::vector<std::uint32_t> PointWeld::corner_ids(const AsmSurface& s) const {
   return ids;
 }
 
-void measure_quality(AsmSurface& s, const Vec3& o, const PointWeld& weld, int threads) {
+namespace {
+// Edges used an odd number of times. The edges are bucketed by their lower id (a counting sort)
+// and the few in a bucket compared directly: a sort of all of them was a quarter of the asm
+// command's time on one thread.
+std::size_t count_open_edges(const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges, std::uint32_t ids) {
+  std::vector<std::uint32_t> start(std::size_t(ids) + 1, 0);
+  for (const auto& e : edges) ++start[e.first + 1];
+  for (std::size_t a = 0; a < ids; ++a) start[a + 1] += start[a];
+  std::vector<std::uint32_t> higher(edges.size()), next(start.begin(), start.end() - 1);
+  for (const auto& e : edges) higher[next[e.first]++] = e.second;
+  std::size_t open = 0;
+  for (std::size_t a = 0; a < ids; ++a) {
+    const auto b = higher.begin() + start[a], e = higher.begin() + start[a + 1];
+    std::sort(b, e);
+    for (auto k = b; k != e;) {
+      auto run = k;
+      while (run != e && *run == *k) ++run;
+      open += std::size_t(run - k) % 2;
+      k = run;
+    }
+  }
+  return open;
+}
+}  // namespace
+
+void measure_quality(AsmSurface& s, const Vec3& o, const PointWeld& weld) {
   const std::vector<std::uint32_t> id = weld.corner_ids(s);
-  std::vector<std::uint64_t> edges;  // (lower id << 32) | higher id
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;  // (lower id, higher id)
   edges.reserve(id.size());
   double six_v = 0;
-  std::uint32_t first = 0;  // the polygon's first corner in id
+  std::uint32_t first = 0, ids = 0;  // the polygon's first corner in id; one past the largest id
   for (const auto& poly : s.polygons) {
     for (std::uint32_t k = 1; k + 1 < poly.count; ++k)
       six_v += dot(s.corner(poly, 0) - o, cross(s.corner(poly, k) - o, s.corner(poly, k + 1) - o));
     for (std::uint32_t k = 0; k < poly.count; ++k) {
       const auto a = id[first + k], b = id[first + (k + 1) % poly.count];
-      if (a != b) edges.push_back(std::uint64_t(std::min(a, b)) << 32 | std::max(a, b));
+      ids = std::max(ids, a + 1);
+      if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
     }
     first += poly.count;
   }
   s.enclosed_volume = six_v / 6;
-  s.open_edges = 0;
-  parallel_sort(edges, std::less<>(), resolve_threads(threads));
-  for (std::size_t k = 0; k < edges.size();) {
-    std::size_t e = k;
-    while (e < edges.size() && edges[e] == edges[k]) ++e;
-    s.open_edges += (e - k) % 2;
-    k = e;
-  }
+  s.open_edges = count_open_edges(edges, ids);
 }
 
-void measure_quality(AsmSurface& s, const Vec3& o, int threads) {
+void measure_quality(AsmSurface& s, const Vec3& o) {
   AsmSurface flat = s.flattened();  // every corner in flat.points: no mesh points to weld first
   const std::vector<Vec3> none;
-  measure_quality(flat, o, PointWeld(none), threads);
+  measure_quality(flat, o, PointWeld(none));
   s.enclosed_volume = flat.enclosed_volume;
   s.open_edges = flat.open_edges;
 }

@@ -167,6 +167,44 @@ TEST(Post, ShapeMappingConvergesWithRefinement) {
   EXPECT_LT(err[2], 0.005);
 }
 
+// A unit cube's six faces as separate polygons (corners repeated face by face, as in mesh.ccm):
+// closed, so no open edge; without its top face, the top face's four edges are open; with the top
+// face twice, those edges are used three times (odd: open); the figures are the same with the
+// faces' corners taken from mesh points through the weld. Volumes about the origin: a face at
+// x, y or z = 1 adds a third, the others nothing.
+TEST(Post, OpenEdgesAndEnclosedVolumeOfACube) {
+  const std::vector<std::array<Vec3, 4>> faces{{{{0, 0, 0}, {0, 1, 0}, {1, 1, 0}, {1, 0, 0}}}, {{{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}}},
+                                               {{{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}}}, {{{0, 1, 0}, {0, 1, 1}, {1, 1, 1}, {1, 1, 0}}},
+                                               {{{0, 0, 0}, {0, 0, 1}, {0, 1, 1}, {0, 1, 0}}}, {{{1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 0, 1}}}};
+  std::vector<Vec3> mesh_points;
+  for (const auto& f : faces) mesh_points.insert(mesh_points.end(), f.begin(), f.end());
+  const post::PointWeld weld(mesh_points);
+  auto surface = [&](const std::vector<int>& which, bool in_mesh) {
+    post::AsmSurface s;
+    s.mesh_points = &mesh_points;
+    for (int f : which) {
+      const std::uint32_t first = in_mesh ? std::uint32_t(4 * f) : std::uint32_t(s.points.size());
+      if (!in_mesh) s.points.insert(s.points.end(), faces[f].begin(), faces[f].end());
+      s.polygons.push_back({post::SurfacePart::WettedWall, first, 4, in_mesh});
+    }
+    return s;
+  };
+  struct Case {
+    std::vector<int> faces;
+    std::size_t open;
+    double volume;
+  };
+  for (const Case& c : {Case{{0, 1, 2, 3, 4, 5}, 0, 1.0}, Case{{0, 2, 3, 4, 5}, 4, 2.0 / 3}, Case{{0, 1, 1, 2, 3, 4, 5}, 4, 4.0 / 3}, Case{{2}, 4, 0.0}}) {
+    for (const bool in_mesh : {false, true}) {
+      auto s = surface(c.faces, in_mesh);
+      if (in_mesh) post::measure_quality(s, {0, 0, 0}, weld);
+      else post::measure_quality(s, {0, 0, 0});
+      EXPECT_EQ(s.open_edges, c.open) << c.faces.size() << " faces, in_mesh " << in_mesh;
+      EXPECT_NEAR(s.enclosed_volume, c.volume, 1e-15) << c.faces.size() << " faces, in_mesh " << in_mesh;
+    }
+  }
+}
+
 TEST(Post, PositionTableNumbersDistinctPositionsInTheOrderFirstSeen) {
   post::PositionTable table(4);  // grows many times
   std::map<Vec3, std::uint32_t> want;
