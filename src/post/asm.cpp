@@ -3,11 +3,11 @@
 #include <cutcell/parallel.hpp>
 
 #include "io/atomic_file.hpp"
+#include "io/sink.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cstring>
-#include <numeric>
 #include <stdexcept>
 
 namespace cutcell::post {
@@ -517,15 +517,7 @@ void measure_quality(AsmSurface& s, const Vec3& o) {
 
 namespace {
 
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof v);
-}
-
-template <class T>
-void put_all(std::ostream& o, const std::vector<T>& v) {
-  o.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(T)));
-}
+using io::put;
 
 void commit_text(const std::string& path, const std::string& text) {
   io::AtomicFile f(path);
@@ -550,23 +542,16 @@ void write_asm_vtp(const std::string& path, const AsmSurface& surface) {
       << "      <Polys>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"" << off[2] << "\"/>\n"
       << "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"" << off[3] << "\"/>\n      </Polys>\n"
       << "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
-    // Each array made whole and written at once: a stream write per value took as long as the
-    // quality figures (20 ms a step at 129,500 cells).
-    put(o, sizes[0]);
-    put_all(o, s.points);
-    put(o, sizes[1]);
-    std::vector<std::uint8_t> parts(nc);
-    for (std::size_t k = 0; k < nc; ++k) parts[k] = std::uint8_t(s.polygons[k].part);
-    put_all(o, parts);
-    put(o, sizes[2]);
-    std::vector<std::int64_t> index(std::max(np, nc));
-    std::iota(index.begin(), index.begin() + std::ptrdiff_t(np), std::int64_t(0));
-    index.resize(np);
-    put_all(o, index);
-    put(o, sizes[3]);
-    index.resize(nc);
-    for (std::size_t k = 0; k < nc; ++k) index[k] = std::int64_t(s.polygons[k].first + s.polygons[k].count);
-    put_all(o, index);
+    io::Sink out(o);
+    put(out, sizes[0]);
+    out.bytes(s.points.data(), sizes[0]);
+    put(out, sizes[1]);
+    for (const auto& p : s.polygons) put(out, std::uint8_t(p.part));
+    put(out, sizes[2]);
+    for (std::int64_t i = 0; i < std::int64_t(np); ++i) put(out, i);
+    put(out, sizes[3]);
+    for (const auto& p : s.polygons) put(out, std::int64_t(p.first + p.count));
+    out.flush();
     o << "\n  </AppendedData>\n</VTKFile>\n";
   });
   f.commit();
@@ -579,12 +564,14 @@ void write_asm_ply(const std::string& path, const AsmSurface& surface) {
     o << "ply\nformat binary_little_endian 1.0\nelement vertex " << s.points.size()
       << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << s.polygons.size()
       << "\nproperty list uchar int vertex_indices\nproperty uchar part\nend_header\n";
-    for (const auto& p : s.points) put(o, p);
+    io::Sink out(o);
+    for (const auto& p : s.points) put(out, p);
     for (const auto& p : s.polygons) {
-      put(o, std::uint8_t(std::min<std::uint32_t>(p.count, 255)));
-      for (std::uint32_t k = 0; k < std::min<std::uint32_t>(p.count, 255); ++k) put(o, std::int32_t(p.first + k));
-      put(o, std::uint8_t(p.part));
+      put(out, std::uint8_t(std::min<std::uint32_t>(p.count, 255)));
+      for (std::uint32_t k = 0; k < std::min<std::uint32_t>(p.count, 255); ++k) put(out, std::int32_t(p.first + k));
+      put(out, std::uint8_t(p.part));
     }
+    out.flush();
   });
   f.commit();
 }
@@ -596,19 +583,21 @@ void write_asm_stl(const std::string& path, const AsmSurface& surface) {
     std::uint64_t n = 0;
     for (const auto& p : s.polygons) n += p.count - 2;
     char header[80] = "cutcell asm surface";
-    o.write(header, 80);
-    put(o, std::uint32_t(n));
+    io::Sink out(o);
+    out.bytes(header, 80);
+    put(out, std::uint32_t(n));
     for (const auto& p : s.polygons)
       for (std::uint32_t k = 1; k + 1 < p.count; ++k) {
         const Vec3 a = s.points[p.first], b = s.points[p.first + k], c = s.points[p.first + k + 1];
         Vec3 nrm = cross(b - a, c - a);
         const double l = norm(nrm);
         if (l > 0) nrm = (1 / l) * nrm;
-        for (double v : nrm) put(o, float(v));
+        for (double v : nrm) put(out, float(v));
         for (const Vec3* q : {&a, &b, &c})
-          for (double v : *q) put(o, float(v));
-        put(o, std::uint16_t(p.part));
+          for (double v : *q) put(out, float(v));
+        put(out, std::uint16_t(p.part));
       }
+    out.flush();
   });
   f.commit();
 }
