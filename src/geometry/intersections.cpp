@@ -46,8 +46,8 @@ constexpr std::ptrdiff_t kCutoff = 2000;
 // coordinate, then on the middle one, and sweeps along the first; the axis along which the boxes
 // overlap most does least harm in the middle, where it is only compared (a cylinder's cap is a
 // fan of triangles at one height). The overlap along an axis is estimated by the boxes' extents
-// over the model's: validating the casting set took 0.14 -> 0.105 s on one thread, the pulley
-// 0.075 -> 0.066 s (best of 5; the other orders measured no better).
+// over the model's: validating the casting set took 0.136 -> 0.106 s on one thread, the pulley
+// 0.071 -> 0.064 s (best of 7; of the six orders, those with this axis in the middle were fastest).
 using Axes = std::array<int, 3>;
 Axes box_axes(const TriangleMesh& m) {
   std::array<double, 3> extents{}, lo, hi;

@@ -169,7 +169,6 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
       u.members.insert(u.members.end(), b.members.begin(), b.members.end());
       if (meet) {
         if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, u.mesh)) throw std::runtime_error("non-manifold result");
-
       } else {
         u.mesh = std::move(a.mesh);
         u.mesh += b.mesh;
