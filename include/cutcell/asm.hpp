@@ -4,6 +4,7 @@
 // field, kept on the solid side of the body faces) and the wetted wall (body faces of cells
 // holding fluid, kept on the fluid side of the free surface).
 #include <cutcell/ccm.hpp>
+#include <cutcell/position_table.hpp>
 
 #include <string>
 #include <vector>
@@ -63,23 +64,6 @@ class ShapeMapper {
   std::vector<CellFaces> cell_faces_;
   std::vector<std::uint32_t> faces_;     // body face ids, grouped by cell
   std::vector<Vec3> face_centroid_;      // per entry of faces_
-};
-
-// Distinct positions and their ids (0, 1, ... in the order first seen), in an open-addressing
-// table: equal coordinates (-0.0 and 0.0 too) give the same id.
-class PositionTable {
- public:
-  explicit PositionTable(std::size_t expected);
-  std::uint32_t insert(const Vec3& p);  // the id of p, a new one if p is new
-  std::uint32_t find(const Vec3& p) const;  // the id of p, or kNone
-  std::uint32_t size() const { return std::uint32_t(positions_.size()); }
-  static constexpr std::uint32_t kNone = 0xffffffffu;
-
- private:
-  std::size_t slot_of(const Vec3& p) const;
-  std::vector<std::uint32_t> slots_;  // id + 1, 0 = empty
-  std::vector<Vec3> positions_;
-  std::size_t mask_;
 };
 
 // Welds the corners of mapped surfaces by exact position. The mesh's points (the corners of

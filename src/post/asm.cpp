@@ -393,49 +393,6 @@ AsmSurface AsmSurface::flattened() const {
   return flat;
 }
 
-PositionTable::PositionTable(std::size_t expected) {
-  std::size_t n = 16;
-  while (n < 2 * expected) n *= 2;  // at most half full
-  slots_.assign(n, 0);
-  mask_ = n - 1;
-  positions_.reserve(expected);
-}
-
-std::size_t PositionTable::slot_of(const Vec3& p) const {
-  std::uint64_t h = 0x9e3779b97f4a7c15ull;
-  for (double x : p) {
-    x += 0.0;  // -0.0 hashes as 0.0
-    std::uint64_t b;
-    std::memcpy(&b, &x, sizeof b);
-    h = (h ^ b) * 0xbf58476d1ce4e5b9ull;
-    h ^= h >> 31;
-  }
-  return std::size_t(h) & mask_;
-}
-
-std::uint32_t PositionTable::insert(const Vec3& p) {
-  if (2 * (positions_.size() + 1) > slots_.size()) {  // grow: re-enter every position
-    PositionTable bigger(2 * positions_.size() + 2);
-    for (const auto& q : positions_) bigger.insert(q);
-    *this = std::move(bigger);
-  }
-  for (std::size_t s = slot_of(p);; s = (s + 1) & mask_) {
-    if (slots_[s] == 0) {
-      positions_.push_back(p);
-      slots_[s] = std::uint32_t(positions_.size());
-      return slots_[s] - 1;
-    }
-    if (positions_[slots_[s] - 1] == p) return slots_[s] - 1;
-  }
-}
-
-std::uint32_t PositionTable::find(const Vec3& p) const {
-  for (std::size_t s = slot_of(p);; s = (s + 1) & mask_) {
-    if (slots_[s] == 0) return kNone;
-    if (positions_[slots_[s] - 1] == p) return slots_[s] - 1;
-  }
-}
-
 PointWeld::PointWeld(const std::vector<Vec3>& mesh_points) : mesh_points_(&mesh_points), mesh_(mesh_points.size() / 2) {
   id_of_.reserve(mesh_points.size());
   for (const auto& p : mesh_points) id_of_.push_back(mesh_.insert(p));

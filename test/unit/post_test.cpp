@@ -206,7 +206,7 @@ TEST(Post, OpenEdgesAndEnclosedVolumeOfACube) {
 }
 
 TEST(Post, PositionTableNumbersDistinctPositionsInTheOrderFirstSeen) {
-  post::PositionTable table(4);  // grows many times
+  PositionTable table(4);  // grows many times
   std::map<Vec3, std::uint32_t> want;
   std::uint64_t state = 12345;
   auto next = [&] { return (state = state * 6364136223846793005ull + 1442695040888963407ull) >> 40; };
@@ -217,7 +217,7 @@ TEST(Post, PositionTableNumbersDistinctPositionsInTheOrderFirstSeen) {
   }
   EXPECT_EQ(table.size(), want.size());
   for (const auto& [p, id] : want) EXPECT_EQ(table.find(p), id);
-  EXPECT_EQ(table.find({0.5, 0.25, 100}), post::PositionTable::kNone);
+  EXPECT_EQ(table.find({0.5, 0.25, 100}), PositionTable::kNone);
   EXPECT_EQ(table.insert({-0.0, 0.0, -0.0}), table.insert({0.0, -0.0, 0.0})) << "-0.0 and 0.0 are one position";
 }
 
