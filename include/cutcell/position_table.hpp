@@ -1,12 +1,14 @@
 #pragma once
 // Distinct positions and their ids (0, 1, ... in the order first seen), in an open-addressing
 // table: equal coordinates (-0.0 and 0.0 too) give the same id. For welding points by exact
-// position (an STL's corners into vertices, the corners of ASM surfaces), where a hash map with a
-// node per entry or a sort of all the points cost several times more.
+// position: the corners of ASM surfaces (a sort of them all took 13 ms of a step's 22) and an
+// input's corners into vertices (a hash map with a node per vertex: casting set read 22 -> 17 ms).
 #include <cutcell/notation.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 namespace cutcell {
