@@ -56,4 +56,8 @@ double line_point_coordinate(const TriangleView& t, int a, double A, int b, doub
 bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::array<std::int64_t, 3>& cell,
                            ClippedPolygon& out, ClippedPolygon& scratch);
 
+// The most corners clip_triangle_to_cell can give for this triangle in any cell: 3, and on each
+// axis one more for every grid plane that cuts it, two at most. Never more than 9.
+std::uint8_t most_clipped_corners(const Grid& grid, const TriangleView& t);
+
 }  // namespace cutcell::mesh

@@ -127,6 +127,22 @@ double line_point_coordinate(const TriangleView& t, int a, double A, int b, doub
   return p0[c] - (n[a] * (A - p0[a]) + n[b] * (B - p0[b])) / n[c];
 }
 
+// Each pass clips a convex polygon by one perturbed plane, whose sides (never zero) change at most
+// twice around it: a pass removes the run of vertices outside and adds two, so it adds at most one
+// vertex, and none when every vertex is inside. The polygon lies in the triangle, so only a plane
+// that cuts the triangle can add one: planes strictly above its least coordinate and at or below
+// its most (a corner on a plane lies on the plane's + side), two at most in any one cell.
+std::uint8_t most_clipped_corners(const Grid& grid, const TriangleView& t) {
+  int n = 3;
+  for (int a = 0; a < 3; ++a) {
+    const auto [least, most] = std::minmax({(*t.corner[0])[a], (*t.corner[1])[a], (*t.corner[2])[a]});
+    const std::int64_t below = grid.cell_of(a, least), top = grid.cell_of(a, most);
+    const std::int64_t reached = top - below;
+    n += int(std::min<std::int64_t>(2, reached));
+  }
+  return std::uint8_t(n);
+}
+
 bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::array<std::int64_t, 3>& cell,
                            ClippedPolygon& out, ClippedPolygon& scratch) {
   out.vertices.resize(3);

@@ -41,9 +41,8 @@ int coplanar_axis(const TriangleView& t, const std::array<double, 3>& low) {
 struct ClipChunk {
   std::vector<Piece> pieces;
   std::vector<LowFaces> lows;
-  // Where its next point goes in BodyCells::points: its stretch starts at kMostPoints times its
-  // first candidate.
-  std::uint64_t next_point = 0;
+  // Where its next point goes in BodyCells::points, and where its stretch there ends.
+  std::uint64_t next_point = 0, points_end = 0;
 };
 
 // A cell that gets a record. Its pieces after the wall rule: those it kept, in
@@ -76,11 +75,33 @@ class CellBuilder {
     }
     bounds.push_back(candidates.size());
     // Each chunk writes its polygons' points straight into its own stretch of out.points, room for
-    // the most a candidate can give (a triangle cut by six planes has at most nine corners): they
-    // are never copied, and what a stretch does not use is never touched, so it takes no memory.
-    out.points.resize(kMostPoints * candidates.size());
-    points_ = out.points.data();
+    // the most its candidates can give (most_clipped_corners): they are never copied. Room for
+    // nine a candidate (what six planes can make) left more than half of each stretch unused, and
+    // the huge page the used part ends in is faulted in whole; the lows had room for one a
+    // candidate, where they need one a cell. The pulley at 129,500 cells: peak memory 104 -> 75 MB.
+    // Fresh memory costs up to 4 ms a MB on the virtual machines this runs on (the hypervisor backs
+    // each page on its first touch).
     std::vector<ClipChunk> clipped(bounds.size() - 1);
+    const std::size_t triangles = body_.mesh.triangles.size();
+    std::vector<std::uint8_t> most_corners(triangles);
+    const auto triangle_bounds = chunk_bounds(triangles, kGrain);
+    parallel_for(triangle_bounds.size() - 1, threads, [&](std::size_t c) {
+      for (std::size_t t = triangle_bounds[c]; t < triangle_bounds[c + 1]; ++t)
+        most_corners[t] = most_clipped_corners(grid_, TriangleView::of(body_.mesh, std::uint32_t(t)));
+    });
+    std::vector<std::size_t> chunk_cells(clipped.size());
+    parallel_for(clipped.size(), threads, [&](std::size_t c) {
+      std::uint64_t room = 0;
+      for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
+        room += most_corners[candidates[i].triangle];
+        chunk_cells[c] += i == bounds[c] || candidates[i].cell != candidates[i - 1].cell;
+      }
+      clipped[c].points_end = room;
+    });
+    std::uint64_t room = 0;
+    for (auto& chunk : clipped) chunk.next_point = room, chunk.points_end = room += chunk.points_end;
+    out.points.resize(room);
+    points_ = out.points.data();
     // Reserved from the candidates (pages are only touched when used): growing these vectors
     // copied them and made the threads wait on the kernel's page faults. Reserved here, on this
     // thread: its heap holds the pages the earlier stages freed, where a worker's fresh arena
@@ -89,8 +110,7 @@ class CellBuilder {
     for (std::size_t c = 0; c < clipped.size(); ++c) {
       const std::size_t n = bounds[c + 1] - bounds[c];
       clipped[c].pieces.reserve(n);
-      clipped[c].next_point = kMostPoints * bounds[c];
-      clipped[c].lows.reserve(n);
+      clipped[c].lows.reserve(chunk_cells[c]);
     }
     parallel_fill(clipped, threads, [&](std::size_t c, ClipChunk& chunk) {
       ClippedPolygon poly, scratch;
@@ -136,7 +156,6 @@ class CellBuilder {
 
  private:
   static constexpr std::size_t kGrain = 2048;
-  static constexpr std::size_t kMostPoints = 9;  // corners of a triangle clipped by a box
   // About 16 chunks, so that large grids give each chunk buffers of megabytes: those get huge
   // pages (src/cli/large_pages.cpp), where thousands of small ones each faulted in page by page
   // (100,000 faults at 16 million cells). The grain does not depend on the thread count: neither
@@ -158,7 +177,7 @@ class CellBuilder {
       any = true;
       Piece piece{id, BodyFace{id, tri, body_.mesh.facet[tri], out.next_point, std::uint32_t(poly.vertices.size()), {}}, 0, false, false};
       const std::size_t n = poly.vertices.size();
-      if (n > kMostPoints) throw std::logic_error("a clipped triangle with " + std::to_string(n) + " corners");
+      if (out.next_point + n > out.points_end) throw std::logic_error("a clipped triangle with " + std::to_string(n) + " corners, more than its room");
       Vec3 s{0, 0, 0};
       for (std::size_t k = 0; k < n; ++k) {
         const Vec3 q0 = poly.vertices[k].p - low;
