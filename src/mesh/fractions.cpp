@@ -23,8 +23,7 @@ struct LowFaces {
 };
 
 struct Piece {
-  CellId cell;  // the cell it ends in (after the wall rule)
-  BodyFace face;
+  BodyFace face;  // face.cell: the cell it ends in (after the wall rule)
   double p_dot_s;   // p . S in the local frame of `cell`
   bool on_face;     // lies in a face plane of its cell
   bool moved;       // handed to the lower neighbour by the wall rule
@@ -131,7 +130,7 @@ class CellBuilder {
         if (p.moved) moved.push_back(p);
       low_at.push_back(low_at.back() + chunk.lows.size());
     }
-    std::stable_sort(moved.begin(), moved.end(), [](const Piece& x, const Piece& y) { return x.cell < y.cell; });
+    std::stable_sort(moved.begin(), moved.end(), [](const Piece& x, const Piece& y) { return x.face.cell < y.face.cell; });
     lows_.resize(low_at.back());
     parallel_for(clipped.size(), threads, [&](std::size_t c) {
       std::copy(clipped[c].lows.begin(), clipped[c].lows.end(), lows_.begin() + std::ptrdiff_t(low_at[c]));
@@ -175,7 +174,7 @@ class CellBuilder {
       const TriangleView t = TriangleView::of(body_.mesh, tri);
       if (!clip_triangle_to_cell(grid_, t, idx, poly, scratch)) continue;
       any = true;
-      Piece piece{id, BodyFace{id, tri, body_.mesh.facet[tri], out.next_point, std::uint32_t(poly.vertices.size()), {}}, 0, false, false};
+      Piece piece{BodyFace{id, tri, body_.mesh.facet[tri], out.next_point, std::uint32_t(poly.vertices.size()), {}}, 0, false, false};
       const std::size_t n = poly.vertices.size();
       if (out.next_point + n > out.points_end) throw std::logic_error("a clipped triangle with " + std::to_string(n) + " corners, more than its room");
       Vec3 s{0, 0, 0};
@@ -199,9 +198,8 @@ class CellBuilder {
           // Wall rule: the solid is on the - side, so the polygon belongs to the lower cell and the
           // face's area fraction is what is strictly inside the solid.
           lf.wall[wall_axis] += s[wall_axis];
-          piece.cell = id - stride_[wall_axis];
+          piece.face.cell = id - stride_[wall_axis];
           piece.moved = true;
-          piece.face.cell = piece.cell;
           piece.p_dot_s += grid_.spacing[wall_axis] * s[wall_axis];
         }
       }
@@ -254,8 +252,8 @@ class CellBuilder {
       const auto& pieces = clipped[c].pieces;
       for (std::size_t p = 0; p < pieces.size(); ++p) {
         if (pieces[p].moved) continue;
-        if (kept.empty() || kept.back().chunk != c || kept.back().cell != pieces[p].cell)
-          kept.push_back({pieces[p].cell, c, p, p, 0, 0, 0});
+        if (kept.empty() || kept.back().chunk != c || kept.back().cell != pieces[p].face.cell)
+          kept.push_back({pieces[p].face.cell, c, p, p, 0, 0, 0});
         kept.back().end = p + 1;
         ++kept.back().face_count;
       }
@@ -264,11 +262,11 @@ class CellBuilder {
     spans.reserve(kept.size() + moved.size());
     std::size_t k = 0, m = 0, l = 0;
     while (k < kept.size() || m < moved.size() || l < lows_.size()) {
-      const CellId id = std::min({k < kept.size() ? kept[k].cell : INT64_MAX, m < moved.size() ? moved[m].cell : INT64_MAX,
+      const CellId id = std::min({k < kept.size() ? kept[k].cell : INT64_MAX, m < moved.size() ? moved[m].face.cell : INT64_MAX,
                                   l < lows_.size() ? lows_[l].cell : INT64_MAX});
       RecordSpan span{id, 0, 0, 0, m, m, 0};
       if (k < kept.size() && kept[k].cell == id) span = kept[k++], span.moved_begin = span.moved_end = m;
-      while (m < moved.size() && moved[m].cell == id) ++m;
+      while (m < moved.size() && moved[m].face.cell == id) ++m;
       span.moved_end = m;
       span.face_count += span.moved_end - span.moved_begin;
       if (l < lows_.size() && lows_[l].cell == id) ++l;
