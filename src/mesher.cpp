@@ -197,7 +197,9 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   });
   if (union_follows) {
     clock.run("union", [&] {
-      r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning, threads);
+      std::vector<double> volumes;
+      for (const auto& c : r.checks) volumes.push_back(c.volume);
+      r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, reporter.warning, threads);
       // The rounded union is checked like an input (rounding must not have broken it), its
       // self-intersections only near the triangles the union cut.
       if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions, threads);

@@ -52,7 +52,9 @@ struct UnionReport {
 // Replaces every set of bodies whose surfaces or volumes meet by their exact union (CGAL,
 // rounded to doubles afterwards), keeping the lowest body id; disjoint bodies stay as they are.
 // The tests whether two bodies meet run on up to `threads` threads; the corefinements one by one.
-UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn, int threads = 1);
+// volumes[i]: body i's enclosed volume, as check_topology found it (an exact sum, not redone here).
+UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vector<double>& volumes, const WarningSink& warn,
+                                      int threads = 1);
 
 // Per triangle of `mesh`: 1 where it is not one of `sorted_inputs` (see UnionReport::Group).
 std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs);

@@ -18,8 +18,8 @@
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
 
 #include <algorithm>
-#include <map>
 #include <numeric>
+#include <stdexcept>
 #include <tuple>
 
 namespace cutcell::geometry {
@@ -59,20 +59,17 @@ ExactMesh to_exact(const TriangleMesh& m) {
 // Forces every exact point, so that the intervals interval_volume() then sees are the tight ones.
 TriangleMesh to_rounded(const ExactMesh& sm) {
   std::vector<Vec3> rounded(sm.number_of_vertices());
-  std::map<Vec3, std::uint32_t> weld;
   for (auto v : sm.vertices()) {
     const auto& p = sm.point(v);
     rounded[v.idx()] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
-    weld.try_emplace(rounded[v.idx()], 0);
   }
   TriangleMesh m;
-  m.vertices.reserve(weld.size());
-  for (auto& [q, index] : weld) {
-    index = std::uint32_t(m.vertices.size());
-    m.vertices.push_back(q);
-  }
+  m.vertices = rounded;  // nearest_double gives no -0, so equal points compare equal
+  std::sort(m.vertices.begin(), m.vertices.end());
+  m.vertices.erase(std::unique(m.vertices.begin(), m.vertices.end()), m.vertices.end());
   std::vector<std::uint32_t> index(rounded.size());
-  for (std::size_t v = 0; v < rounded.size(); ++v) index[v] = weld.find(rounded[v])->second;
+  for (std::size_t v = 0; v < rounded.size(); ++v)
+    index[v] = std::uint32_t(std::lower_bound(m.vertices.begin(), m.vertices.end(), rounded[v]) - m.vertices.begin());
   for (auto f : sm.faces()) {
     Tri t{};
     int k = 0;
@@ -270,9 +267,11 @@ std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std:
   return changed;
 }
 
-UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn, int threads) {
+UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vector<double>& volumes, const WarningSink& warn,
+                                      int threads) {
   UnionReport report;
   if (bodies.size() < 2) return report;
+  if (volumes.size() != bodies.size()) throw std::logic_error("union_intersecting_bodies: one volume a body");
   std::vector<detail::SurfaceMesh> meshes(bodies.size());
   std::vector<Bounds> bounds(bodies.size());
   for (std::size_t i = 0; i < bodies.size(); ++i) {
@@ -297,8 +296,9 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
   std::vector<std::size_t> place(bodies.size());  // a body's index in its group
   for (std::uint32_t root = 0; root < bodies.size(); ++root) {
     std::vector<const Body*> group;
+    double sum = 0;  // of the volumes
     for (std::uint32_t i = 0; i < bodies.size(); ++i)
-      if (find_root(parent, i) == root) place[i] = group.size(), group.push_back(&bodies[i]);
+      if (find_root(parent, i) == root) place[i] = group.size(), group.push_back(&bodies[i]), sum += std::abs(volumes[i]);
     if (group.empty()) continue;
     if (group.size() == 1) {
       out.push_back(*group.front());
@@ -314,8 +314,6 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     const ExactMesh exact = union_group(group, meets, method);
     TriangleMesh rounded = to_rounded(exact);  // first: see to_rounded()
     const double union_volume = interval_volume(exact);
-    double sum = 0;
-    for (const Body* b : group) sum += std::abs(enclosed_volume(b->mesh));
     if (!edges_used_twice(rounded) && std::abs(union_volume - sum) <= 1e-12 * sum) {
       // The bodies only touch, along an edge or at a vertex, so their union is not a manifold;
       // it would add nothing but that contact, so they are meshed side by side instead, each
