@@ -73,33 +73,9 @@ class CellBuilder {
       if (i < candidates.size()) bounds.push_back(i);
     }
     bounds.push_back(candidates.size());
-    // Each chunk writes its polygons' points straight into its own stretch of out.points, room for
-    // the most its candidates can give (most_clipped_corners): they are never copied. Room for
-    // nine a candidate (what six planes can make) left more than half of each stretch unused, and
-    // the huge page the used part ends in is faulted in whole; the lows had room for one a
-    // candidate, where they need one a cell. The pulley at 129,500 cells: peak memory 104 -> 75 MB.
-    // Fresh memory costs up to 4 ms a MB on the virtual machines this runs on (the hypervisor backs
-    // each page on its first touch).
+    // (candidates) -> (each chunk's room for its points and low-face sums)
     std::vector<ClipChunk> clipped(bounds.size() - 1);
-    const std::size_t triangles = body_.mesh.triangles.size();
-    std::vector<std::uint8_t> most_corners(triangles);
-    const auto triangle_bounds = chunk_bounds(triangles, kGrain);
-    parallel_for(triangle_bounds.size() - 1, threads, [&](std::size_t c) {
-      for (std::size_t t = triangle_bounds[c]; t < triangle_bounds[c + 1]; ++t)
-        most_corners[t] = most_clipped_corners(grid_, TriangleView::of(body_.mesh, std::uint32_t(t)));
-    });
-    std::vector<std::size_t> chunk_cells(clipped.size());
-    parallel_for(clipped.size(), threads, [&](std::size_t c) {
-      std::uint64_t room = 0;
-      for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
-        room += most_corners[candidates[i].triangle];
-        chunk_cells[c] += i == bounds[c] || candidates[i].cell != candidates[i - 1].cell;
-      }
-      clipped[c].points_end = room;
-    });
-    std::uint64_t room = 0;
-    for (auto& chunk : clipped) chunk.next_point = room, chunk.points_end = room += chunk.points_end;
-    out.points.resize(room);
+    const std::vector<std::size_t> chunk_cells = make_room(candidates, bounds, clipped, out.points, threads);
     points_ = out.points.data();
     // Reserved from the candidates (pages are only touched when used): growing these vectors
     // copied them and made the threads wait on the kernel's page faults. Reserved here, on this
@@ -160,6 +136,37 @@ class CellBuilder {
   // (100,000 faults at 16 million cells). The grain does not depend on the thread count: neither
   // does the output.
   static std::size_t grain_for(std::size_t n) { return std::max(kGrain, n / 16); }
+
+  // Each chunk writes its polygons' points straight into its own stretch of `points`, room for
+  // the most its candidates can give (most_clipped_corners): they are never copied. Room for nine
+  // a candidate (what six planes can make) left more than half of each stretch unused, and the huge
+  // page the used part ends in is faulted in whole; the lows had room for one a candidate, where
+  // they need one a cell. The pulley at 129,500 cells: peak memory 104 -> 75 MB. Fresh memory costs
+  // up to 4 ms a MB on the virtual machines this runs on (the hypervisor backs each page on its
+  // first touch). Sets each chunk's stretch, sizes `points`, and returns each chunk's cell count.
+  std::vector<std::size_t> make_room(const std::vector<CellTriangle>& candidates, const std::vector<std::size_t>& bounds,
+                                     std::vector<ClipChunk>& clipped, Buffer<Vec3>& points, int threads) const {
+    const std::size_t triangles = body_.mesh.triangles.size();
+    std::vector<std::uint8_t> most_corners(triangles);
+    const auto triangle_bounds = chunk_bounds(triangles, kGrain);
+    parallel_for(triangle_bounds.size() - 1, threads, [&](std::size_t c) {
+      for (std::size_t t = triangle_bounds[c]; t < triangle_bounds[c + 1]; ++t)
+        most_corners[t] = most_clipped_corners(grid_, TriangleView::of(body_.mesh, std::uint32_t(t)));
+    });
+    std::vector<std::size_t> cells(clipped.size());
+    parallel_for(clipped.size(), threads, [&](std::size_t c) {
+      std::uint64_t room = 0;
+      for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
+        room += most_corners[candidates[i].triangle];
+        cells[c] += i == bounds[c] || candidates[i].cell != candidates[i - 1].cell;
+      }
+      clipped[c].points_end = room;
+    });
+    std::uint64_t room = 0;
+    for (auto& chunk : clipped) chunk.next_point = room, chunk.points_end = room += chunk.points_end;
+    points.resize(room);
+    return cells;
+  }
 
   void clip_cell(const std::vector<CellTriangle>& cand, std::size_t b, std::size_t e, ClipChunk& out,
                  ClippedPolygon& poly, ClippedPolygon& scratch) const {
