@@ -49,8 +49,8 @@ class PositionTable {
   }
 
   std::uint32_t size() const { return std::uint32_t(positions_.size()); }
-  // The positions by id, as first entered.
-  const std::vector<Vec3>& positions() const { return positions_; }
+  // The positions by id, as first entered, handed over (the table is spent).
+  std::vector<Vec3> release() && { return std::move(positions_); }
   static constexpr std::uint32_t kNone = 0xffffffffu;
 
  private:

@@ -21,7 +21,7 @@ TriangleMesh weld(const TriangleSoup& soup, const WarningSink& warn) {
     mesh.triangles.push_back(t);
     mesh.facet.push_back(static_cast<std::uint32_t>(f + 1));
   }
-  mesh.vertices = index.positions();
+  mesh.vertices = std::move(index).release();  // the vertices, not a copy of them
   if (dropped && warn)
     warn(soup.source + ": dropped " + std::to_string(dropped) +
          " facet(s) with coincident corners (first: facet " + std::to_string(first_dropped) + ")");
