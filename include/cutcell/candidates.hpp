@@ -11,9 +11,12 @@
 
 namespace cutcell::mesh {
 
+// Eight bytes, since there is one a triangle in each cell it reaches (two million at 16 million
+// cells): the grid has fewer than 2^31 cells (make_grid), so a cell id fits 32 bits.
 struct CellTriangle {
-  CellId cell;
+  std::uint32_t cell;
   std::uint32_t triangle;
+  std::uint64_t key() const { return (std::uint64_t(cell) << 32) | triangle; }
   bool operator<(const CellTriangle& o) const { return cell != o.cell ? cell < o.cell : triangle < o.triangle; }
   bool operator==(const CellTriangle& o) const = default;
 };

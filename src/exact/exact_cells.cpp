@@ -70,7 +70,7 @@ struct ExactCells::Impl {
     ExactPieces out;
     const auto idx = grid.cell_index(id);
     const QVec low{Q(grid.plane[0][idx[0]]), Q(grid.plane[1][idx[1]]), Q(grid.plane[2][idx[2]])};
-    auto [b, e] = std::equal_range(candidates.begin(), candidates.end(), mesh::CellTriangle{id, 0},
+    auto [b, e] = std::equal_range(candidates.begin(), candidates.end(), mesh::CellTriangle{std::uint32_t(id), 0},
                                    [](const mesh::CellTriangle& x, const mesh::CellTriangle& y) { return x.cell < y.cell; });
     mesh::ClippedPolygon poly, scratch;
     for (auto it = b; it != e; ++it) {

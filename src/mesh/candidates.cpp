@@ -9,7 +9,7 @@ namespace {
 struct Scanner {
   const Grid& grid;
   Vec3 tol;  // margin per axis: far above the round-off of a constructed section point
-  std::vector<std::uint64_t>& out;  // (cell << 32) | triangle
+  std::vector<CellTriangle>& out;
 
   std::int64_t clamp_cell(int a, std::int64_t i) const { return std::clamp<std::int64_t>(i, 0, grid.dims[a] - 1); }
   std::int64_t lo_cell(int a, double x) const { return clamp_cell(a, grid.cell_of(a, x - tol[a])); }
@@ -53,7 +53,7 @@ struct Scanner {
     scan_cells(mesh, t);
     std::sort(cells.begin(), cells.end());
     cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-    for (CellId c : cells) out.push_back((std::uint64_t(c) << 32) | t);
+    for (CellId c : cells) out.push_back({std::uint32_t(c), t});
   }
 
   void scan_cells(const TriangleMesh& mesh, std::uint32_t t) {
@@ -84,24 +84,24 @@ struct Scanner {
   }
 };
 
-// LSD radix sort, 16-bit digits; passes whose digit is the same for every key are skipped.
-void radix_sort(std::vector<std::uint64_t>& keys) {
+// LSD radix sort by key(), 16-bit digits; passes whose digit is the same for every key are skipped.
+void radix_sort(std::vector<CellTriangle>& items) {
   std::uint64_t all_or = 0, all_and = ~std::uint64_t(0);
-  for (auto k : keys) all_or |= k, all_and &= k;
-  std::vector<std::uint64_t> tmp(keys.size());
+  for (const auto& x : items) all_or |= x.key(), all_and &= x.key();
+  std::vector<CellTriangle> tmp(items.size());
   std::vector<std::size_t> count(1 << 16);
   for (int shift = 0; shift < 64; shift += 16) {
     if ((((all_or ^ all_and) >> shift) & 0xFFFF) == 0) continue;
     std::fill(count.begin(), count.end(), 0);
-    for (auto k : keys) ++count[(k >> shift) & 0xFFFF];
+    for (const auto& x : items) ++count[(x.key() >> shift) & 0xFFFF];
     std::size_t sum = 0;
     for (auto& c : count) {
       const std::size_t n = c;
       c = sum;
       sum += n;
     }
-    for (auto k : keys) tmp[count[(k >> shift) & 0xFFFF]++] = k;
-    keys.swap(tmp);
+    for (const auto& x : items) tmp[count[(x.key() >> shift) & 0xFFFF]++] = x;
+    items.swap(tmp);
   }
 }
 
@@ -112,21 +112,19 @@ std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& 
   for (int a = 0; a < 3; ++a)
     tol[a] = 1e-6 * grid.spacing[a] + 1e-13 * (std::abs(grid.plane[a].front()) + std::abs(grid.plane[a].back()));
   const auto bounds = chunk_bounds(mesh.triangles.size(), 4096);
-  std::vector<std::vector<std::uint64_t>> parts(bounds.size() - 1);
-  parallel_fill(parts, threads, [&](std::size_t c, std::vector<std::uint64_t>& part) {
+  std::vector<std::vector<CellTriangle>> parts(bounds.size() - 1);
+  parallel_fill(parts, threads, [&](std::size_t c, std::vector<CellTriangle>& part) {
     Scanner scanner{grid, tol, part, {}};
     for (std::size_t t = bounds[c]; t < bounds[c + 1]; ++t) scanner.scan_triangle(mesh, std::uint32_t(t));
   });
   // Each (cell, triangle) pair is unique already (triangles dedupe their own cells), so one radix
-  // sort of the packed keys orders them by cell, then triangle.
+  // sort by the packed key orders them by cell, then triangle.
   std::size_t total = 0;
   for (const auto& p : parts) total += p.size();
-  std::vector<std::uint64_t> keys;
-  keys.reserve(total);
-  for (auto& p : parts) keys.insert(keys.end(), p.begin(), p.end()), std::vector<std::uint64_t>().swap(p);
-  radix_sort(keys);
-  std::vector<CellTriangle> out(keys.size());
-  for (std::size_t i = 0; i < keys.size(); ++i) out[i] = {CellId(keys[i] >> 32), std::uint32_t(keys[i])};
+  std::vector<CellTriangle> out;
+  out.reserve(total);
+  for (auto& p : parts) out.insert(out.end(), p.begin(), p.end()), std::vector<CellTriangle>().swap(p);
+  radix_sort(out);
   return out;
 }
 
