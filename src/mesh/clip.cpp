@@ -83,12 +83,6 @@ void clip_by_plane(const TriangleView& t, const ClippedPolygon& in, int q, doubl
   }
 }
 
-bool strictly_between(const TriangleView& t, int a, double lo, double hi) {
-  for (const Vec3* c : t.corner)
-    if (!(lo < (*c)[a] && (*c)[a] < hi)) return false;
-  return true;
-}
-
 }  // namespace
 
 void prepare_normal_signs(TriangleMesh& mesh, int threads) {
@@ -153,11 +147,20 @@ bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::a
   }
   for (int a = 0; a < 3; ++a) {
     const double lo = grid.plane[a][cell[a]], hi = grid.plane[a][cell[a] + 1];
-    // Every point of the polygon lies in the triangle, so when its corners are strictly between
-    // the two planes both passes would keep every vertex as it is (exact predicates included).
-    if (strictly_between(t, a, lo, hi)) continue;
-    clip_by_plane(t, out, a, lo, +1, scratch);
-    clip_by_plane(t, scratch, a, hi, -1, out);
+    const auto [least, most] = std::minmax({(*t.corner[0])[a], (*t.corner[1])[a], (*t.corner[2])[a]});
+    // Every point of the polygon lies in the triangle, so when every corner is on the kept side of
+    // a plane (a corner on it is on its + side) the pass by it would keep every vertex as it is,
+    // exact predicates included.
+    const bool cut_by_lo = least < lo, cut_by_hi = most >= hi;
+    if (cut_by_lo && cut_by_hi) {
+      clip_by_plane(t, out, a, lo, +1, scratch);
+      clip_by_plane(t, scratch, a, hi, -1, out);
+    } else if (cut_by_lo || cut_by_hi) {
+      clip_by_plane(t, out, a, cut_by_lo ? lo : hi, cut_by_lo ? +1 : -1, scratch);
+      std::swap(out, scratch);
+    } else {
+      continue;
+    }
     if (out.vertices.size() < 3) return false;
   }
   // Rounded coordinates may stray by an ulp out of the box that the exact predicates put them in.
