@@ -65,6 +65,35 @@ void parallel_fill(std::vector<T>& outputs, int threads, Fn&& fn) {
   });
 }
 
+// Runs `beside` on a second thread while `main` runs on this one (one after the other when
+// threads < 2), and rethrows the first exception of either once both have stopped. For a task that
+// can go along with one that uses a single thread (the union's corefinement).
+template <class Main, class Beside>
+void run_beside(int threads, Main&& main, Beside&& beside) {
+  if (threads < 2) {
+    main();
+    beside();
+    return;
+  }
+  std::exception_ptr beside_error, main_error;
+  {
+    std::jthread worker([&] {
+      try {
+        beside();
+      } catch (...) {
+        beside_error = std::current_exception();
+      }
+    });
+    try {
+      main();
+    } catch (...) {
+      main_error = std::current_exception();
+    }
+  }
+  if (main_error) std::rethrow_exception(main_error);
+  if (beside_error) std::rethrow_exception(beside_error);
+}
+
 // Splits [0, n) into chunks of about `grain` items (independent of the thread count).
 inline std::vector<std::size_t> chunk_bounds(std::size_t n, std::size_t grain) {
   std::vector<std::size_t> b{0};

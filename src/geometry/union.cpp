@@ -57,12 +57,19 @@ ExactMesh to_exact(const TriangleMesh& m) {
 // came out in another order after other allocations, or with longer input paths), and the order
 // decides the facet numbers, the order of a cell's body faces and the last digits of sums.
 // Forces every exact point, so that the intervals interval_volume() then sees are the tight ones.
-TriangleMesh to_rounded(const ExactMesh& sm) {
+// The exact values are forced on all threads: CGAL's lazy numbers evaluate each node of their
+// history once, under a once-flag (CGAL_HAS_THREADS), and the value does not depend on who
+// evaluated it. Casting set: the rounding 29 -> 13 ms on two threads.
+TriangleMesh to_rounded(const ExactMesh& sm, int threads) {
+  if (sm.has_garbage()) throw std::logic_error("to_rounded: a mesh with removed elements");
   std::vector<Vec3> rounded(sm.number_of_vertices());
-  for (auto v : sm.vertices()) {
-    const auto& p = sm.point(v);
-    rounded[v.idx()] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
-  }
+  const auto bounds = chunk_bounds(rounded.size(), 2048);
+  parallel_for(bounds.size() - 1, threads, [&](std::size_t c) {
+    for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
+      const auto& p = sm.point(ExactMesh::Vertex_index(std::uint32_t(i)));
+      rounded[i] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
+    }
+  });
   TriangleMesh m;
   m.vertices = rounded;  // nearest_double gives no -0, so equal points compare equal
   std::sort(m.vertices.begin(), m.vertices.end());
@@ -220,6 +227,15 @@ std::array<Vec3, 3> sorted_corners(const TriangleMesh& m, const Tri& t) {
   return c;
 }
 
+// Every triangle of the group's bodies by its corners in sorted order, sorted.
+std::vector<std::array<Vec3, 3>> sorted_input_triangles(const std::vector<const Body*>& group) {
+  std::vector<std::array<Vec3, 3>> out;
+  for (const Body* b : group)
+    for (const auto& t : b->mesh.triangles) out.push_back(sorted_corners(b->mesh, t));
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 // Whether every edge has exactly two triangles (the union of bodies that touch along an edge has
 // four there).
 bool edges_used_twice(const TriangleMesh& m) {
@@ -311,10 +327,12 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
         meets[i][j] = meets[j][i] = 1;
       }
     std::string method;
-    const ExactMesh exact = union_group(group, meets, method);
-    TriangleMesh rounded = to_rounded(exact);  // first: see to_rounded()
+    ExactMesh exact;
+    std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
+    run_beside(threads, [&] { exact = union_group(group, meets, method); }, [&] { inputs = sorted_input_triangles(group); });
+    TriangleMesh rounded = to_rounded(exact, threads);  // first: see to_rounded()
     const double union_volume = interval_volume(exact);
-    if (!edges_used_twice(rounded) && std::abs(union_volume - sum) <= 1e-12 * sum) {
+    if (std::abs(union_volume - sum) <= 1e-12 * sum && !edges_used_twice(rounded)) {
       // The bodies only touch, along an edge or at a vertex, so their union is not a manifold;
       // it would add nothing but that contact, so they are meshed side by side instead, each
       // cell's fractions summed over them.
@@ -330,11 +348,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     for (const Body* b : group) u.source += " " + b->source, ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
     u.mesh = std::move(rounded);
     if (u.mesh.triangles.empty()) fail(ErrorKind::Geometry, u.source + ": the union is empty");
-    UnionReport::Group g{ids, method, u.mesh.triangles.size(), union_volume, {}};
-    for (const Body* b : group)
-      for (const auto& t : b->mesh.triangles) g.input_triangles.push_back(sorted_corners(b->mesh, t));
-    std::sort(g.input_triangles.begin(), g.input_triangles.end());
-    report.groups.push_back(std::move(g));
+    report.groups.push_back({ids, method, u.mesh.triangles.size(), union_volume, std::move(inputs)});
     if (warn) warn("bodies " + ids + " intersect: meshed as their union (" + method + "), body id " + std::to_string(u.id));
     out.push_back(std::move(u));
   }
