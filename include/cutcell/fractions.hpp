@@ -8,6 +8,7 @@
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
 
+#include <type_traits>
 #include <vector>
 
 namespace cutcell::mesh {
@@ -22,27 +23,32 @@ struct BodyFace {
   Vec3 vector_area;           // sum over the polygon of p x q / 2
 };
 
+// No member initialisers (trivial), so that BodyCells::cells is sized without a write: the
+// finishing threads write every field side by side. A value-initialising resize zeroed the records
+// on one thread first, and their pages' first-touch faults with them (48 MB, a tenth of a second,
+// at 16 million cells).
 struct CutCell {
   CellId cell;
-  double vf = 0;                  // volume fraction
-  std::array<double, 6> af{};     // face area fractions x-, x+, y-, y+, z-, z+
-  double closure = 0;             // |sum_f A_f n_f + sum_bf S_bf| / h^2, zero up to round-off
-  std::uint64_t first_face = 0;   // into BodyCells::faces
-  std::uint32_t face_count = 0;
+  double vf;                  // volume fraction
+  std::array<double, 6> af;   // face area fractions x-, x+, y-, y+, z-, z+
+  double closure;             // |sum_f A_f n_f + sum_bf S_bf| / h^2, zero up to round-off
+  std::uint64_t first_face;   // into BodyCells::faces
+  std::uint32_t face_count;
   // False when the cell holds only walls (body faces lying in its own faces) or slivers of zero
   // area: then it is a plain full or empty cell (vf snapped to 1 or 0).
-  bool cut = true;
+  bool cut;
   // The fast path's round-off may be large relative to the volume here (the volume is a small
   // difference of large terms: a sliver). Such cells are recomputed on the exact path.
-  bool flagged = false;
+  bool flagged;
   // A degenerate position in the cell (vertex on a plane, edge on a line, ...) needed the exact
   // stage of a predicate; the decision is exact, so the values need no recomputation.
-  bool exact_decisions = false;
+  bool exact_decisions;
 };
+static_assert(std::is_trivially_default_constructible_v<CutCell>);
 
 struct BodyCells {
   int body = 0;
-  std::vector<CutCell> cells;  // sorted by cell id
+  Buffer<CutCell> cells;       // sorted by cell id
   Buffer<BodyFace> faces;      // grouped by cell, in cell order
   // Face f's corners are points[f.first_point, f.first_point + f.point_count). Each clip chunk
   // has its own stretch, sized for the most its candidates can give: the rest of a stretch is

@@ -354,7 +354,7 @@ class CellBuilder {
   CutCell finish_cell(const CellClip& rec, LowCursors& lows) const {
     const CellId id = rec.cell;
     const auto idx = grid_.cell_index(id);
-    CutCell cell;
+    CutCell cell{};
     cell.cell = id;
     cell.first_face = rec.first_face;
     cell.face_count = rec.face_count;
