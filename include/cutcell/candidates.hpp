@@ -4,6 +4,7 @@
 // plane, conservatively (every cell the segment may touch, with a margin, so none is missed;
 // Bresenham alone misses cells), and the cells holding the triangle's corners are added (the
 // sharp-vertex case). The exact clip then drops the candidates the triangle does not reach.
+#include <cutcell/buffer.hpp>
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
 
@@ -16,12 +17,11 @@ namespace cutcell::mesh {
 struct CellTriangle {
   std::uint32_t cell;
   std::uint32_t triangle;
-  std::uint64_t key() const { return (std::uint64_t(cell) << 32) | triangle; }
   bool operator<(const CellTriangle& o) const { return cell != o.cell ? cell < o.cell : triangle < o.triangle; }
   bool operator==(const CellTriangle& o) const = default;
 };
 
 // Sorted by cell, then triangle, without repeats.
-std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads);
+Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads);
 
 }  // namespace cutcell::mesh

@@ -19,7 +19,7 @@ struct CellValues {
 
 class ExactCells {
  public:
-  ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const std::vector<mesh::CellTriangle>& candidates);
+  ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const Buffer<mesh::CellTriangle>& candidates);
   ~ExactCells();
   CellValues compute(CellId cell) const;
 

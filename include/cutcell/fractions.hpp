@@ -54,7 +54,7 @@ struct BodyCells {
   // has its own stretch, sized for the most its candidates can give: the rest of a stretch is
   // never written (and never read), so the array is larger than its used part.
   Buffer<Vec3> points;
-  std::vector<CellTriangle> candidates;  // cell-triangle pairs the scan conversion proposed
+  Buffer<CellTriangle> candidates;  // cell-triangle pairs the scan conversion proposed
 };
 
 // Runs on up to `threads` threads; the result does not depend on their number.

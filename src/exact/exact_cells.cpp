@@ -63,7 +63,7 @@ struct ExactCells::Impl {
   const Grid& grid;
   const Body& body;
   const mesh::Crossings& crossings;
-  const std::vector<mesh::CellTriangle>& candidates;
+  const Buffer<mesh::CellTriangle>& candidates;
   std::array<std::int64_t, 3> stride;
 
   ExactPieces clip(CellId id) const {
@@ -169,7 +169,7 @@ struct ExactCells::Impl {
   }
 };
 
-ExactCells::ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const std::vector<mesh::CellTriangle>& candidates)
+ExactCells::ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const Buffer<mesh::CellTriangle>& candidates)
     : impl_(new Impl{grid, body, crossings, candidates, {1, grid.dims[0], grid.dims[0] * grid.dims[1]}}) {}
 ExactCells::~ExactCells() = default;
 CellValues ExactCells::compute(CellId cell) const { return impl_->compute(cell); }

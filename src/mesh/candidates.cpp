@@ -2,6 +2,7 @@
 #include <cutcell/parallel.hpp>
 
 #include <algorithm>
+#include <utility>
 
 namespace cutcell::mesh {
 namespace {
@@ -84,30 +85,65 @@ struct Scanner {
   }
 };
 
-// LSD radix sort by key(), 16-bit digits; passes whose digit is the same for every key are skipped.
-void radix_sort(std::vector<CellTriangle>& items) {
-  std::uint64_t all_or = 0, all_and = ~std::uint64_t(0);
-  for (const auto& x : items) all_or |= x.key(), all_and &= x.key();
-  std::vector<CellTriangle> tmp(items.size());
-  std::vector<std::size_t> count(1 << 16);
-  for (int shift = 0; shift < 64; shift += 16) {
-    if ((((all_or ^ all_and) >> shift) & 0xFFFF) == 0) continue;
+// Stable LSD radix sort of items[b, e) by the cell bits below `bits` (the higher ones are equal),
+// in digits of at most 11 bits; tmp[b, e) is scratch.
+void sort_by_low_cell_bits(Buffer<CellTriangle>& items, Buffer<CellTriangle>& tmp, std::size_t b, std::size_t e, int bits) {
+  if (e - b < 2 || bits == 0) return;
+  const int passes = (bits + 10) / 11, digit = (bits + passes - 1) / passes;
+  std::vector<std::uint32_t> count(std::size_t(1) << digit);
+  CellTriangle *from = items.data() + b, *to = tmp.data() + b;
+  const std::size_t n = e - b;
+  for (int pass = 0; pass < passes; ++pass) {
+    const int shift = pass * digit;
+    const std::uint32_t mask = (std::uint32_t(1) << digit) - 1;
     std::fill(count.begin(), count.end(), 0);
-    for (const auto& x : items) ++count[(x.key() >> shift) & 0xFFFF];
-    std::size_t sum = 0;
-    for (auto& c : count) {
-      const std::size_t n = c;
-      c = sum;
-      sum += n;
-    }
-    for (const auto& x : items) tmp[count[(x.key() >> shift) & 0xFFFF]++] = x;
-    items.swap(tmp);
+    for (std::size_t i = 0; i < n; ++i) ++count[(from[i].cell >> shift) & mask];
+    std::uint32_t sum = 0;
+    for (auto& c : count) sum += std::exchange(c, sum);
+    for (std::size_t i = 0; i < n; ++i) to[count[(from[i].cell >> shift) & mask]++] = from[i];
+    std::swap(from, to);
   }
+  if (from != items.data() + b) std::copy(from, from + n, items.data() + b);
+}
+
+// The parts hold each chunk's triangles in order, each triangle's cells in order: a stable sort by
+// cell alone then orders the pairs by cell, then triangle. The pairs go into buckets of cell
+// ranges (by the top bits of the cell id), each part scattering its own, and each bucket is sorted
+// by the remaining bits on its own: side by side, where one radix sort of all pairs ran on one
+// thread (20 ms at 16 million cells). The buckets depend on the grid only.
+Buffer<CellTriangle> sort_by_cell(std::vector<std::vector<CellTriangle>>& parts, std::int64_t cell_count, int threads) {
+  int bits = 1;
+  while (bits < 32 && (std::int64_t(1) << bits) < cell_count) ++bits;
+  constexpr int kBucketBits = 8;
+  const int low_bits = std::max(0, bits - kBucketBits);
+  const std::size_t buckets = std::size_t(1) << (bits - low_bits);
+  // at[p * buckets + k]: where part p's pairs of bucket k go, bucket by bucket, parts in order.
+  std::vector<std::size_t> at(parts.size() * buckets);
+  parallel_for(parts.size(), threads, [&](std::size_t p) {
+    for (const auto& x : parts[p]) ++at[p * buckets + (x.cell >> low_bits)];
+  });
+  std::vector<std::size_t> bucket_start(buckets + 1);
+  std::size_t sum = 0;
+  for (std::size_t k = 0; k < buckets; ++k) {
+    bucket_start[k] = sum;
+    for (std::size_t p = 0; p < parts.size(); ++p) sum += std::exchange(at[p * buckets + k], sum);
+  }
+  bucket_start[buckets] = sum;
+  Buffer<CellTriangle> out(sum), tmp(sum);  // not zeroed: the scatter writes every pair
+  parallel_for(parts.size(), threads, [&](std::size_t p) {
+    for (const auto& x : parts[p]) out[at[p * buckets + (x.cell >> low_bits)]++] = x;
+    std::vector<CellTriangle>().swap(parts[p]);
+  });
+  const auto groups = chunk_bounds(buckets, 8);
+  parallel_for(groups.size() - 1, threads, [&](std::size_t g) {
+    for (std::size_t k = groups[g]; k < groups[g + 1]; ++k) sort_by_low_cell_bits(out, tmp, bucket_start[k], bucket_start[k + 1], low_bits);
+  });
+  return out;
 }
 
 }  // namespace
 
-std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads) {
+Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads) {
   Vec3 tol;
   for (int a = 0; a < 3; ++a)
     tol[a] = 1e-6 * grid.spacing[a] + 1e-13 * (std::abs(grid.plane[a].front()) + std::abs(grid.plane[a].back()));
@@ -117,15 +153,8 @@ std::vector<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& 
     Scanner scanner{grid, tol, part, {}};
     for (std::size_t t = bounds[c]; t < bounds[c + 1]; ++t) scanner.scan_triangle(mesh, std::uint32_t(t));
   });
-  // Each (cell, triangle) pair is unique already (triangles dedupe their own cells), so one radix
-  // sort by the packed key orders them by cell, then triangle.
-  std::size_t total = 0;
-  for (const auto& p : parts) total += p.size();
-  std::vector<CellTriangle> out;
-  out.reserve(total);
-  for (auto& p : parts) out.insert(out.end(), p.begin(), p.end()), std::vector<CellTriangle>().swap(p);
-  radix_sort(out);
-  return out;
+  // Each (cell, triangle) pair is unique already (triangles dedupe their own cells).
+  return sort_by_cell(parts, grid.cell_count(), threads);
 }
 
 }  // namespace cutcell::mesh

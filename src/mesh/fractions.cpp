@@ -157,7 +157,7 @@ class CellBuilder {
   // the huge page a stretch's used part ends in is faulted in whole, so the room is kept tight
   // (nine points a candidate left more than half of each stretch unused: the pulley at 129,500
   // cells, peak memory 104 -> 75 MB). Also finds and clips the walls.
-  void make_room(const std::vector<CellTriangle>& candidates, const std::vector<std::size_t>& bounds, std::vector<ClipChunk>& chunks,
+  void make_room(const Buffer<CellTriangle>& candidates, const std::vector<std::size_t>& bounds, std::vector<ClipChunk>& chunks,
                  BodyCells& out, int threads) {
     const std::size_t triangles = body_.mesh.triangles.size();
     std::vector<std::uint8_t> most_corners(triangles), flat(triangles);
@@ -259,7 +259,7 @@ class CellBuilder {
 
   // Clips the cell's own candidates [b, e) (the walls among them were clipped already, walls_
   // from `wall` on in candidate order) and takes the walls handed to it, walls_by_target_[w, we).
-  void clip_cell(const std::vector<CellTriangle>& cand, CellId id, std::size_t b, std::size_t e, std::size_t w, std::size_t we,
+  void clip_cell(const Buffer<CellTriangle>& cand, CellId id, std::size_t b, std::size_t e, std::size_t w, std::size_t we,
                  std::size_t& wall, ClipChunk& chunk, ClippedPolygon& poly, ClippedPolygon& scratch) const {
     const auto idx = grid_.cell_index(id);
     const Vec3 low = low_corner(idx);
