@@ -5,6 +5,7 @@ add_executable(unit_tests
   unit/stl_reader_test.cpp
   unit/predicates_test.cpp
   unit/grid_test.cpp
+  unit/clip_test.cpp
   unit/mesher_test.cpp
   unit/post_test.cpp
   unit/exact_test.cpp

@@ -1,5 +1,4 @@
 #include <cutcell/error.hpp>
-#include <cutcell/clip.hpp>
 #include <cutcell/grid.hpp>
 
 #include <gtest/gtest.h>
@@ -54,43 +53,6 @@ TEST(Grid, CellOfAgreesWithTheSearchOfThePlaneTable) {
 // The clip stage gives each triangle room for most_clipped_corners points in every cell: the
 // bound must hold for every cell the clip gives a polygon in, with corners on planes, and be
 // reached (a bound of nine everywhere would hold too, and cost the memory it is there to save).
-TEST(Clip, NoTriangleGetsMoreCornersInACellThanItsBound) {
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> unit(0, 1);
-  const Grid g = grid_from({0, 0, 0}, {0.25, 0.25, 0.25}, {8, 8, 8});
-  auto coordinate = [&] { return rng() % 3 == 0 ? 0.25 * double(1 + rng() % 7) : 0.1 + 1.8 * unit(rng); };  // a third on planes
-  std::array<std::size_t, 10> reached{};
-  for (int trial = 0; trial < 4000; ++trial) {
-    const double size = std::ldexp(1.0, -int(rng() % 4));  // from cell size to the whole grid
-    const Vec3 c{coordinate(), coordinate(), coordinate()};
-    TriangleMesh m;
-    for (int k = 0; k < 3; ++k) {
-      Vec3 v = c;
-      for (int a = 0; a < 3; ++a)
-        if (rng() % 4) v[a] = std::clamp(c[a] + size * (unit(rng) - 0.5), 0.01, 1.99);
-      m.vertices.push_back(v);
-    }
-    m.triangles = {{0, 1, 2}};
-    m.facet = {1};
-    mesh::prepare_normal_signs(m, 1);
-    if (m.normal_sign[0] == std::array<std::int8_t, 3>{0, 0, 0}) continue;  // degenerate
-    const auto t = mesh::TriangleView::of(m, 0);
-    const std::size_t bound = mesh::most_clipped_corners(g, t);
-    ASSERT_LE(bound, 9u);
-    mesh::ClippedPolygon poly, scratch;
-    std::size_t most = 0;
-    for (std::int64_t i = 0; i < 8; ++i)
-      for (std::int64_t j = 0; j < 8; ++j)
-        for (std::int64_t k = 0; k < 8; ++k)
-          if (mesh::clip_triangle_to_cell(g, t, {i, j, k}, poly, scratch)) {
-            ASSERT_LE(poly.vertices.size(), bound) << "trial " << trial << " cell " << i << "," << j << "," << k;
-            most = std::max(most, poly.vertices.size());
-          }
-    ++reached[bound - most];
-  }
-  EXPECT_GT(reached[0], 1000u) << "the bound is reached by many triangles";
-}
-
 TEST(Grid, BadRequestsAreUsageErrors) {
   GridRequest r;
   EXPECT_THROW(make_grid(r, {0, 0, 0}, {1, 1, 1}), Error);

@@ -1,0 +1,87 @@
+#include <cutcell/candidates.hpp>
+#include <cutcell/clip.hpp>
+#include <cutcell/grid.hpp>
+
+#include "shapes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace cutcell {
+namespace {
+
+TEST(Clip, NoTriangleGetsMoreCornersInACellThanItsBound) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const Grid g = grid_from({0, 0, 0}, {0.25, 0.25, 0.25}, {8, 8, 8});
+  auto coordinate = [&] { return rng() % 3 == 0 ? 0.25 * double(1 + rng() % 7) : 0.1 + 1.8 * unit(rng); };  // a third on planes
+  std::array<std::size_t, 10> reached{};
+  for (int trial = 0; trial < 4000; ++trial) {
+    const double size = std::ldexp(1.0, -int(rng() % 4));  // from cell size to the whole grid
+    const Vec3 c{coordinate(), coordinate(), coordinate()};
+    TriangleMesh m;
+    for (int k = 0; k < 3; ++k) {
+      Vec3 v = c;
+      for (int a = 0; a < 3; ++a)
+        if (rng() % 4) v[a] = std::clamp(c[a] + size * (unit(rng) - 0.5), 0.01, 1.99);
+      m.vertices.push_back(v);
+    }
+    m.triangles = {{0, 1, 2}};
+    m.facet = {1};
+    mesh::prepare_normal_signs(m, 1);
+    if (m.normal_sign[0] == std::array<std::int8_t, 3>{0, 0, 0}) continue;  // degenerate
+    const auto t = mesh::TriangleView::of(m, 0);
+    const std::size_t bound = mesh::most_clipped_corners(g, t);
+    ASSERT_LE(bound, 9u);
+    mesh::ClippedPolygon poly, scratch;
+    std::size_t most = 0;
+    for (std::int64_t i = 0; i < 8; ++i)
+      for (std::int64_t j = 0; j < 8; ++j)
+        for (std::int64_t k = 0; k < 8; ++k)
+          if (mesh::clip_triangle_to_cell(g, t, {i, j, k}, poly, scratch)) {
+            ASSERT_LE(poly.vertices.size(), bound) << "trial " << trial << " cell " << i << "," << j << "," << k;
+            most = std::max(most, poly.vertices.size());
+          }
+    ++reached[bound - most];
+  }
+  EXPECT_GT(reached[0], 1000u) << "the bound is reached by many triangles";
+}
+
+// The scan conversion's candidates: strictly sorted by cell, then triangle, the same for any
+// number of threads, and every cell a triangle reaches (by the exact clip) among them. The grid
+// has more than 2^8 cells, so the pairs go through several buckets with bits left to sort.
+TEST(Candidates, SortedConservativeAndTheSameForAnyThreads) {
+  const Body body = test::make_body(test::transformed(test::torus({0, 0, 0}, 1.0, 0.35, 12, 20), test::rotation({1, 2, 3}, 0.7), {0.01, -0.02, 0.03}));
+  TriangleMesh mesh = body.mesh;
+  mesh::prepare_normal_signs(mesh, 1);
+  const Grid g = grid_from({-1.6, -1.6, -1.6}, {0.13, 0.11, 0.17}, {25, 30, 19});
+  const auto one = mesh::find_candidates(g, mesh, 1);
+  ASSERT_GT(one.size(), 1000u);
+  for (std::size_t i = 1; i < one.size(); ++i) ASSERT_TRUE(one[i - 1] < one[i]) << "pair " << i << " out of order";
+  for (int threads : {2, 3}) {
+    const auto many = mesh::find_candidates(g, mesh, threads);
+    ASSERT_EQ(many.size(), one.size());
+    EXPECT_TRUE(std::equal(one.begin(), one.end(), many.begin())) << threads << " threads";
+  }
+  mesh::ClippedPolygon poly, scratch;
+  std::size_t reached = 0;
+  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto view = mesh::TriangleView::of(mesh, t);
+    for (std::int64_t k = 0; k < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+          if (!mesh::clip_triangle_to_cell(g, view, {i, j, k}, poly, scratch)) continue;
+          ++reached;
+          const mesh::CellTriangle pair{std::uint32_t(g.cell_id(i, j, k)), t};
+          ASSERT_TRUE(std::binary_search(one.begin(), one.end(), pair)) << "triangle " << t << " reaches cell " << i << "," << j << "," << k;
+        }
+  }
+  EXPECT_GE(one.size(), reached);
+  EXPECT_LT(one.size(), 2 * reached) << "the scan stays close to the cells reached";
+}
+
+}  // namespace
+}  // namespace cutcell
