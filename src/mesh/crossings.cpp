@@ -72,7 +72,9 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::size_t t_begin
 }
 
 LineCrossings build_axis(const Grid& grid, const Body& body, int d, int threads) {
-  const auto bounds = chunk_bounds(body.mesh.triangles.size(), 4096);
+  // Small chunks: a few large triangles pierced by many lines (a flat face across the lines) can
+  // make one chunk several times the work of the others.
+  const auto bounds = chunk_bounds(body.mesh.triangles.size(), 1024);
   std::vector<std::vector<RawCrossing>> parts(bounds.size() - 1);
   parallel_fill(parts, threads, [&](std::size_t c, std::vector<RawCrossing>& part) { collect_axis(grid, body, d, bounds[c], bounds[c + 1], part); });
   // Counting sort by line into CSR, then each line's few crossings by (interval, t).
