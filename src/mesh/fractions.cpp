@@ -172,14 +172,17 @@ class CellBuilder {
     std::vector<std::vector<Wall>> walls(chunks.size());
     std::vector<std::size_t> cells(chunks.size());
     parallel_fill(walls, threads, [&](std::size_t c, std::vector<Wall>& found) {
+      // Summed here and stored once: the chunks' counts share cache lines.
       std::uint64_t room = 0;
+      std::size_t cell_count = 0;
       ClippedPolygon scratch;
       for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
         room += most_corners[candidates[i].triangle];
-        cells[c] += i == bounds[c] || candidates[i].cell != candidates[i - 1].cell;
+        cell_count += i == bounds[c] || candidates[i].cell != candidates[i - 1].cell;
         if (flat[candidates[i].triangle]) find_wall(candidates[i], i, found, scratch);
       }
       chunks[c].points_end = room;
+      cells[c] = cell_count;
     });
     for (auto& found : walls)
       for (auto& w : found) walls_.push_back(std::move(w));
