@@ -7,6 +7,9 @@
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
 
+#include <algorithm>
+#include <array>
+#include <stdexcept>
 #include <vector>
 
 namespace cutcell::mesh {
@@ -27,9 +30,46 @@ struct ClipVertex {
   double value1 = 0, value2 = 0;
 };
 
+// At most N elements, held in place: the kernel builds two polygons a pass, millions of times,
+// and a std::vector's bookkeeping was a measurable part of it.
+template <class T, std::size_t N>
+class InlineVector {
+ public:
+  InlineVector() = default;
+  InlineVector(const InlineVector& o) : size_(o.size_) { std::copy(o.begin(), o.end(), data_.begin()); }
+  InlineVector& operator=(const InlineVector& o) {
+    size_ = o.size_;
+    std::copy(o.begin(), o.end(), data_.begin());
+    return *this;
+  }
+  void clear() { size_ = 0; }
+  void resize(std::size_t n) {
+    if (n > N) throw std::logic_error("InlineVector: more than its capacity");
+    size_ = n;
+  }
+  void push_back(const T& v) {
+    if (size_ == N) throw std::logic_error("InlineVector: more than its capacity");
+    data_[size_++] = v;
+  }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+  T* begin() { return data_.data(); }
+  T* end() { return data_.data() + size_; }
+  const T* begin() const { return data_.data(); }
+  const T* end() const { return data_.data() + size_; }
+
+ private:
+  std::array<T, N> data_{};
+  std::size_t size_ = 0;
+};
+
+// A triangle clipped by a cell: three corners and at most one more a pass by one of the six
+// planes (most_clipped_corners).
 struct ClippedPolygon {
-  std::vector<ClipVertex> vertices;
-  std::vector<EdgeSupport> supports;  // supports[i]: the edge from vertex i to vertex i+1
+  InlineVector<ClipVertex, 9> vertices;
+  InlineVector<EdgeSupport, 9> supports;  // supports[i]: the edge from vertex i to vertex i+1
 };
 
 // A triangle of a mesh with its corners, ready for clipping.

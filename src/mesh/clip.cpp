@@ -145,6 +145,8 @@ bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::a
     out.vertices[c] = ClipVertex{*t.corner[c], ClipVertex::kCorner, std::int8_t(c), 0, 0, 0, 0};
     out.supports[c] = EdgeSupport{-1, std::int8_t(c), 0};
   }
+  // Each pass reads one polygon and writes the other; the last one written is copied into `out`.
+  ClippedPolygon *cur = &out, *next = &scratch;
   for (int a = 0; a < 3; ++a) {
     const double lo = grid.plane[a][cell[a]], hi = grid.plane[a][cell[a] + 1];
     const auto [least, most] = std::minmax({(*t.corner[0])[a], (*t.corner[1])[a], (*t.corner[2])[a]});
@@ -152,17 +154,18 @@ bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::a
     // a plane (a corner on it is on its + side) the pass by it would keep every vertex as it is,
     // exact predicates included.
     const bool cut_by_lo = least < lo, cut_by_hi = most >= hi;
-    if (cut_by_lo && cut_by_hi) {
-      clip_by_plane(t, out, a, lo, +1, scratch);
-      clip_by_plane(t, scratch, a, hi, -1, out);
-    } else if (cut_by_lo || cut_by_hi) {
-      clip_by_plane(t, out, a, cut_by_lo ? lo : hi, cut_by_lo ? +1 : -1, scratch);
-      std::swap(out, scratch);
-    } else {
-      continue;
+    if (!cut_by_lo && !cut_by_hi) continue;
+    if (cut_by_lo) {
+      clip_by_plane(t, *cur, a, lo, +1, *next);
+      std::swap(cur, next);
     }
-    if (out.vertices.size() < 3) return false;
+    if (cut_by_hi && cur->vertices.size() >= 3) {
+      clip_by_plane(t, *cur, a, hi, -1, *next);
+      std::swap(cur, next);
+    }
+    if (cur->vertices.size() < 3) return false;
   }
+  if (cur != &out) out = *cur;
   // Rounded coordinates may stray by an ulp out of the box that the exact predicates put them in.
   for (auto& v : out.vertices)
     for (int a = 0; a < 3; ++a) v.p[a] = std::clamp(v.p[a], grid.plane[a][cell[a]], grid.plane[a][cell[a] + 1]);
