@@ -91,6 +91,10 @@ void prepare_normal_signs(TriangleMesh& mesh, int threads);
 Vec3 edge_point(const TriangleView& t, int edge, int a, double A);
 double line_point_coordinate(const TriangleView& t, int a, double A, int b, double B);
 
+// The side (+1, -1) of plane q = Q of the point of edge e0-e1 whose coordinate q edge_point()
+// computed as `value`, when the value settles it; 0 when only the exact predicate can.
+int edge_point_side_by_value(const Vec3& e0, const Vec3& e1, double value, int q, double Q);
+
 // Clips the triangle by the half-open cell (i,j,k) of the perturbed grid. `scratch` is reused
 // between calls. Returns false when the triangle has no part in the cell.
 bool clip_triangle_to_cell(const Grid& grid, const TriangleView& t, const std::array<std::int64_t, 3>& cell,

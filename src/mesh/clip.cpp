@@ -4,6 +4,7 @@
 #include "geometry/predicates.hpp"
 
 #include <algorithm>
+#include <cfloat>
 
 namespace cutcell::mesh {
 namespace g = cutcell::geometry;
@@ -19,6 +20,7 @@ std::pair<const Vec3*, const Vec3*> canonical_edge(const TriangleView& t, int e)
 
 int compare_planes(double value, double Q) { return value > Q ? 1 : -1; }
 
+
 int side_of(const TriangleView& t, const ClipVertex& v, int q, double Q) {
   switch (v.kind) {
     case ClipVertex::kCorner:
@@ -26,6 +28,7 @@ int side_of(const TriangleView& t, const ClipVertex& v, int q, double Q) {
     case ClipVertex::kEdge: {
       if (v.axis1 == q) return compare_planes(v.value1, Q);
       auto [e0, e1] = canonical_edge(t, v.index);
+      if (const int side = edge_point_side_by_value(*e0, *e1, v.p[q], q, Q)) return side;
       return g::edge_point_side(*e0, *e1, v.axis1, v.value1, q, Q);
     }
     case ClipVertex::kLine:
@@ -119,6 +122,17 @@ double line_point_coordinate(const TriangleView& t, int a, double A, int b, doub
   const Vec3& p2 = *t.corner[(first + 2) % 3];
   const Vec3 n = cross(p1 - p0, p2 - p0);
   return p0[c] - (n[a] * (A - p0[a]) + n[b] * (B - p0[b])) / n[c];
+}
+
+// The coordinate is a difference, a quotient, a product and a sum of doubles away from the exact
+// one: off by at most 5 units of round-off of the edge's extent |e0_q| + |e1_q| and one of the
+// value; the bound below is twice that, with a floor for subnormal magnitudes, where relative
+// bounds fail. Beyond it the exact point is strictly on the same side, so the perturbation has
+// nothing to decide. Most edge points are far from the plane: the predicate is left for the rest.
+int edge_point_side_by_value(const Vec3& e0, const Vec3& e1, double value, int q, double Q) {
+  const double bound = 6 * DBL_EPSILON * (std::abs(e0[q]) + std::abs(e1[q]) + std::abs(value)) + 1e-290;
+  const double d = value - Q;  // its sign is exact
+  return d > bound ? 1 : d < -bound ? -1 : 0;
 }
 
 // Each pass clips a convex polygon by one perturbed plane, whose sides (never zero) change at most

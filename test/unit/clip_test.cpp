@@ -2,6 +2,7 @@
 #include <cutcell/clip.hpp>
 #include <cutcell/grid.hpp>
 
+#include "geometry/predicates.hpp"
 #include "shapes.hpp"
 
 #include <gtest/gtest.h>
@@ -48,6 +49,37 @@ TEST(Clip, NoTriangleGetsMoreCornersInACellThanItsBound) {
     ++reached[bound - most];
   }
   EXPECT_GT(reached[0], 1000u) << "the bound is reached by many triangles";
+}
+
+// The side of a plane read off an edge point's rounded coordinate agrees with the exact predicate
+// whenever it answers, for planes a few units of round-off from the point (where a bound too
+// tight would answer wrongly) and for edges of mixed magnitudes.
+TEST(Clip, EdgePointSideFromItsValueAgreesWithTheExactPredicate) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  std::size_t answered = 0, near = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    Vec3 v0, v1;
+    for (int a = 0; a < 3; ++a)
+      v0[a] = std::ldexp(unit(rng), int(rng() % 20) - 10) + 100 * double(rng() % 3), v1[a] = std::ldexp(unit(rng), int(rng() % 20) - 10);
+    const int a = int(rng() % 3), q = (a + 1 + int(rng() % 2)) % 3;
+    if (v0[a] == v1[a]) continue;
+    const double s = 0.5 + 0.5 * unit(rng);
+    const double A = v0[a] + s * (v1[a] - v0[a]);
+    if (!(std::min(v0[a], v1[a]) < A && A < std::max(v0[a], v1[a]))) continue;
+    mesh::TriangleView t{{&v0, &v1, &v0}, {0, 1, 2}, {0, 0, 0}};
+    const double value = mesh::edge_point(t, 0, a, A)[q];
+    double Q = value;
+    const int steps = int(rng() % 64) - 32;
+    for (int k = 0; k < std::abs(steps); ++k) Q = std::nextafter(Q, steps > 0 ? INFINITY : -INFINITY);
+    const int quick = mesh::edge_point_side_by_value(v0, v1, value, q, Q);
+    if (quick == 0) continue;
+    ++answered;
+    near += std::abs(steps) < 32;
+    ASSERT_EQ(quick, geometry::edge_point_side(v0, v1, a, A, q, Q)) << "trial " << trial;
+  }
+  EXPECT_GT(answered, 20000u);
+  EXPECT_GT(near, 5000u) << "planes within a few units of round-off are tested (" << near << " of " << answered << ")";
 }
 
 // The scan conversion's candidates: strictly sorted by cell, then triangle, the same for any
