@@ -293,9 +293,16 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
       return v >= iso;
     };
     if (free_count == 0) {
-      // No free surface in the cell: its body faces are wet or dry whole.
+      // No free surface in the cell: its body faces are wet or dry whole. A face's centroid lies in
+      // the cell, where the node field is a convex combination of the corner values: when all of
+      // them are clear of the iso value (by far more than the interpolation's round-off), so is
+      // every centroid, and the interpolation (a third of a step's time) is skipped.
+      const auto [low, high] = std::minmax_element(val, val + 8);
+      const double clear = 1e-9 * std::max(1.0, std::abs(double(iso)));
+      if (double(*high) < double(iso) - clear) continue;
+      const bool all_wet = double(*low) > double(iso) + clear;
       for (std::uint32_t f = 0; f < cf.count; ++f) {
-        if (!fluid_at(face_centroid_[cf.first + f])) continue;
+        if (!all_wet && !fluid_at(face_centroid_[cf.first + f])) continue;
         const auto& face = mesh_.faces[faces_[cf.first + f]];
         if (mesh_.points.size() < (std::uint64_t(1) << 32)) {
           out.polygons.push_back({SurfacePart::WettedWall, std::uint32_t(face.first_point), face.point_count, true});

@@ -89,6 +89,50 @@ TEST_P(Post, ShapeMappingBoundsTheFluidWithinOnePercent) {
   EXPECT_GT(wall, 0u);
 }
 
+// Area of the surface below z = level, straight from its triangles.
+double area_below(const TriangleMesh& m, double level) {
+  double a = 0;
+  for (const auto& t : m.triangles) {
+    std::vector<Vec3> poly;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = m.vertices[t[k]];
+      const Vec3& q = m.vertices[t[(k + 1) % 3]];
+      if (p[2] <= level) poly.push_back(p);
+      if ((p[2] <= level) != (q[2] <= level)) poly.push_back(p + ((level - p[2]) / (q[2] - p[2])) * (q - p));
+    }
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k) a += 0.5 * norm(cross(poly[k] - poly[0], poly[k + 1] - poly[0]));
+  }
+  return a;
+}
+
+double wetted_area(const post::AsmSurface& s) {
+  double wet = 0;
+  for (const auto& p : s.polygons) {
+    if (p.part != post::SurfacePart::WettedWall) continue;
+    for (std::uint32_t k = 1; k + 1 < p.count; ++k)
+      wet += 0.5 * norm(cross(s.corner(p, k) - s.corner(p, 0), s.corner(p, k + 1) - s.corner(p, 0)));
+  }
+  return wet;
+}
+
+// The wetted wall of a level fill is the part's surface below the level, up to the band of cells
+// the free surface crosses. A field above the iso value everywhere wets the whole surface, one
+// below it nothing: there no cell has a free surface, and every body face is wet or dry whole.
+TEST_P(Post, WettedWallIsTheSurfaceBelowTheFreeSurface) {
+  const auto c = post_cases()[GetParam()];
+  const auto m = mesh_to_ccm(c.mesh, 129500, c.name);
+  const post::LevelFiller filler(m.ccm, 2);
+  const post::ShapeMapper mapper(m.ccm, {});
+  const double want = area_below(m.surface, c.level);
+  EXPECT_NEAR(wetted_area(mapper.map(filler.at_level(c.level).fill)), want, 0.03 * want) << "level fill";
+  const double all = area_below(m.surface, INFINITY);
+  const std::size_t n = std::size_t(m.ccm.grid.cell_count());
+  const auto wet = mapper.map(std::vector<float>(n, 0.7f));
+  EXPECT_NEAR(wetted_area(wet), all, 1e-9 * all) << "fill 0.7 everywhere";
+  const auto dry = mapper.map(std::vector<float>(n, 0.3f));
+  EXPECT_EQ(dry.polygons.size(), 0u) << "fill 0.3 everywhere";
+}
+
 TEST_P(Post, ShapeMappingIsTheSameForAnyThreadCount) {
   const auto c = post_cases()[GetParam()];
   const auto m = mesh_to_ccm(c.mesh, 129500, c.name);
