@@ -26,24 +26,40 @@ Meshed mesh_to_ccm(const TriangleMesh& m, std::int64_t cells, const std::string&
   return {dir, io::read_ccm((dir / "mesh.ccm").string()), r.bodies.front().mesh};
 }
 
+// The part of triangle t below z = level.
+std::vector<Vec3> part_below(const TriangleMesh& m, const Tri& t, double level) {
+  std::vector<Vec3> poly;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& p = m.vertices[t[k]];
+    const Vec3& q = m.vertices[t[(k + 1) % 3]];
+    if (p[2] <= level) poly.push_back(p);
+    if ((p[2] <= level) != (q[2] <= level)) poly.push_back(p + ((level - p[2]) / (q[2] - p[2])) * (q - p));
+  }
+  return poly;
+}
+
 // Volume of the polyhedron below z = level, straight from its triangles (no grid involved):
 // divergence theorem with F = (0, 0, z - level) over the triangles clipped at the level.
 double volume_below(const TriangleMesh& m, double level) {
   double v = 0;
   for (const auto& t : m.triangles) {
-    std::vector<Vec3> poly;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3& p = m.vertices[t[k]];
-      const Vec3& q = m.vertices[t[(k + 1) % 3]];
-      if (p[2] <= level) poly.push_back(p);
-      if ((p[2] <= level) != (q[2] <= level)) poly.push_back(p + ((level - p[2]) / (q[2] - p[2])) * (q - p));
-    }
+    const auto poly = part_below(m, t, level);
     for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
       const Vec3 s = 0.5 * cross(poly[k] - poly[0], poly[k + 1] - poly[0]);
       v += s[2] * ((poly[0][2] + poly[k][2] + poly[k + 1][2]) / 3 - level);
     }
   }
   return v;
+}
+
+// Area of the surface below z = level, likewise.
+double area_below(const TriangleMesh& m, double level) {
+  double a = 0;
+  for (const auto& t : m.triangles) {
+    const auto poly = part_below(m, t, level);
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k) a += 0.5 * norm(cross(poly[k] - poly[0], poly[k + 1] - poly[0]));
+  }
+  return a;
 }
 
 struct PostCase {
@@ -87,22 +103,6 @@ TEST_P(Post, ShapeMappingBoundsTheFluidWithinOnePercent) {
   for (const auto& p : s.polygons) (p.part == post::SurfacePart::FreeSurface ? free : wall)++;
   EXPECT_GT(free, 0u);
   EXPECT_GT(wall, 0u);
-}
-
-// Area of the surface below z = level, straight from its triangles.
-double area_below(const TriangleMesh& m, double level) {
-  double a = 0;
-  for (const auto& t : m.triangles) {
-    std::vector<Vec3> poly;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3& p = m.vertices[t[k]];
-      const Vec3& q = m.vertices[t[(k + 1) % 3]];
-      if (p[2] <= level) poly.push_back(p);
-      if ((p[2] <= level) != (q[2] <= level)) poly.push_back(p + ((level - p[2]) / (q[2] - p[2])) * (q - p));
-    }
-    for (std::size_t k = 1; k + 1 < poly.size(); ++k) a += 0.5 * norm(cross(poly[k] - poly[0], poly[k + 1] - poly[0]));
-  }
-  return a;
 }
 
 double wetted_area(const post::AsmSurface& s) {
