@@ -7,10 +7,15 @@
 namespace cutcell::mesh {
 namespace {
 
+// grid.cell_of of a vertex's coordinates, unclamped: computed once a vertex, where each of its
+// triangles asked again (six a vertex), with three binary searches a triangle for its planes.
+using CornerCells = std::array<std::int64_t, 3>;
+
 struct Scanner {
   const Grid& grid;
   Vec3 tol;  // margin per axis: far above the round-off of a constructed section point
   std::vector<CellTriangle>& out;
+  const std::vector<CornerCells>& corner_cells;
 
   std::int64_t clamp_cell(int a, std::int64_t i) const { return std::clamp<std::int64_t>(i, 0, grid.dims[a] - 1); }
   std::int64_t lo_cell(int a, double x) const { return clamp_cell(a, grid.cell_of(a, x - tol[a])); }
@@ -60,26 +65,27 @@ struct Scanner {
   void scan_cells(const TriangleMesh& mesh, std::uint32_t t) {
     const Tri& tri = mesh.triangles[t];
     const Vec3* v[3] = {&mesh.vertices[tri[0]], &mesh.vertices[tri[1]], &mesh.vertices[tri[2]]};
-    for (int k = 0; k < 3; ++k)
-      push({clamp_cell(0, grid.cell_of(0, (*v[k])[0])), clamp_cell(1, grid.cell_of(1, (*v[k])[1])),
-            clamp_cell(2, grid.cell_of(2, (*v[k])[2]))}, t);
+    const CornerCells* n[3] = {&corner_cells[tri[0]], &corner_cells[tri[1]], &corner_cells[tri[2]]};
+    for (int k = 0; k < 3; ++k) push({clamp_cell(0, (*n[k])[0]), clamp_cell(1, (*n[k])[1]), clamp_cell(2, (*n[k])[2])}, t);
     for (int a = 0; a < 3; ++a) {
-      const double lo = std::min({(*v[0])[a], (*v[1])[a], (*v[2])[a]});
-      const double hi = std::max({(*v[0])[a], (*v[1])[a], (*v[2])[a]});
       const auto& plane = grid.plane[a];
-      // Planes the perturbed triangle crosses: lo < P <= hi.
-      for (auto it = std::upper_bound(plane.begin(), plane.end(), lo); it != plane.end() && *it <= hi; ++it) {
-        const double P = *it;
+      // Planes the perturbed triangle crosses: lo < P <= hi for its least and most coordinates,
+      // the planes after the least corner's cell up to the most corner's (cell_of is the last
+      // plane at or below a coordinate).
+      const std::int64_t first = std::min({(*n[0])[a], (*n[1])[a], (*n[2])[a]}) + 1;
+      const std::int64_t last = std::max({(*n[0])[a], (*n[1])[a], (*n[2])[a]});
+      for (std::int64_t p = first; p <= last; ++p) {
+        const double P = plane[std::size_t(p)];
         Vec3 ends[2];
-        int n = 0;
-        for (int e = 0; e < 3 && n < 2; ++e) {
-          const Vec3 &p = *v[e], &q = *v[(e + 1) % 3];
-          if ((p[a] < P) == (q[a] < P)) continue;
-          const double s = (P - p[a]) / (q[a] - p[a]);
-          ends[n] = p + s * (q - p);
-          ends[n++][a] = P;
+        int m = 0;
+        for (int e = 0; e < 3 && m < 2; ++e) {
+          const Vec3 &u = *v[e], &w = *v[(e + 1) % 3];
+          if ((u[a] < P) == (w[a] < P)) continue;
+          const double s = (P - u[a]) / (w[a] - u[a]);
+          ends[m] = u + s * (w - u);
+          ends[m++][a] = P;
         }
-        if (n == 2) scan_segment(a, it - plane.begin(), ends[0], ends[1], t);
+        if (m == 2) scan_segment(a, p, ends[0], ends[1], t);
       }
     }
   }
@@ -147,10 +153,16 @@ Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh,
   Vec3 tol;
   for (int a = 0; a < 3; ++a)
     tol[a] = 1e-6 * grid.spacing[a] + 1e-13 * (std::abs(grid.plane[a].front()) + std::abs(grid.plane[a].back()));
+  std::vector<CornerCells> corner_cells(mesh.vertices.size());
+  const auto vertex_bounds = chunk_bounds(mesh.vertices.size(), 1 << 14);
+  parallel_for(vertex_bounds.size() - 1, threads, [&](std::size_t c) {
+    for (std::size_t v = vertex_bounds[c]; v < vertex_bounds[c + 1]; ++v)
+      for (int a = 0; a < 3; ++a) corner_cells[v][a] = grid.cell_of(a, mesh.vertices[v][a]);
+  });
   const auto bounds = chunk_bounds(mesh.triangles.size(), 4096);
   std::vector<std::vector<CellTriangle>> parts(bounds.size() - 1);
   parallel_fill(parts, threads, [&](std::size_t c, std::vector<CellTriangle>& part) {
-    Scanner scanner{grid, tol, part, {}};
+    Scanner scanner{grid, tol, part, corner_cells, {}};
     for (std::size_t t = bounds[c]; t < bounds[c + 1]; ++t) scanner.scan_triangle(mesh, std::uint32_t(t));
   });
   // Each (cell, triangle) pair is unique already (triangles dedupe their own cells).
