@@ -7,8 +7,9 @@
 namespace cutcell::mesh {
 namespace {
 
-// grid.cell_of of a vertex's coordinates, unclamped: computed once a vertex, where each of its
-// triangles asked again (six a vertex), with three binary searches a triangle for its planes.
+// grid.cell_of of a vertex's coordinates, unclamped, computed once a vertex (each of its six or so
+// triangles computed them again), and giving a triangle's crossed planes (three binary searches
+// a triangle before).
 using CornerCells = std::array<std::int64_t, 3>;
 
 struct Scanner {

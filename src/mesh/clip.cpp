@@ -20,7 +20,6 @@ std::pair<const Vec3*, const Vec3*> canonical_edge(const TriangleView& t, int e)
 
 int compare_planes(double value, double Q) { return value > Q ? 1 : -1; }
 
-
 int side_of(const TriangleView& t, const ClipVertex& v, int q, double Q) {
   switch (v.kind) {
     case ClipVertex::kCorner:

@@ -224,7 +224,7 @@ class CellBuilder {
   }
 
   // The vector area of a clipped polygon, relative to `low`; adds Green's terms of its edges on
-  // the low planes to `green`, and when `store`, writes its points at `next_point`.
+  // the low planes to `green`, and writes its points at `next_point` (each when given).
   Vec3 sum_polygon(const ClippedPolygon& poly, const Vec3& low, std::array<double, 3>* green, std::uint64_t* next_point) const {
     const std::size_t n = poly.vertices.size();
     Vec3 s{0, 0, 0};

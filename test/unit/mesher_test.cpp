@@ -10,6 +10,7 @@
 #include <memory>
 #include <cstring>
 #include <random>
+#include <stdexcept>
 
 namespace cutcell::test {
 namespace {
@@ -323,6 +324,27 @@ TEST(Threads, ParallelSortSortsAndKeepsEqualsInTheSameOrderForAnyCount) {
     auto got = runs[0];
     std::sort(got.begin(), got.end());
     EXPECT_EQ(got, want) << "a permutation of the input, n = " << n;
+  }
+}
+
+// The beside task runs whether or not it is given a thread, its error is rethrown, and when both
+// fail the main task's error comes first.
+TEST(Threads, RunBesideRunsBothAndRethrowsTheirErrors) {
+  for (int threads : {1, 2}) {
+    bool main_ran = false, beside_ran = false;
+    run_beside(threads, [&] { main_ran = true; }, [&] { beside_ran = true; });
+    EXPECT_TRUE(main_ran && beside_ran) << threads;
+    main_ran = beside_ran = false;
+    EXPECT_THROW(run_beside(threads, [&] { main_ran = true; }, [&] { beside_ran = true, throw std::runtime_error("beside"); }),
+                 std::runtime_error);
+    EXPECT_TRUE(main_ran && beside_ran) << threads;
+    try {
+      run_beside(threads, [] { throw std::logic_error("main"); }, [] { throw std::runtime_error("beside"); });
+      ADD_FAILURE() << "no exception";
+    } catch (const std::logic_error&) {
+    } catch (...) {
+      ADD_FAILURE() << "not the main task's error, " << threads << " thread(s)";
+    }
   }
 }
 
