@@ -18,6 +18,8 @@
 #include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace cutcell::geometry {
 namespace {
@@ -26,10 +28,10 @@ namespace {
 // its sequences (an address id would not: boxes as values then lose pairs, and boxes behind
 // pointers validated the casting set in 0.22 s against 0.16 s) and needs no global counter
 // (CGAL's ID_EXPLICIT has one).
-class Box : public CGAL::Box_intersection_d::Box_d<double, 3, CGAL::Box_intersection_d::ID_NONE> {
+class Box : public CGAL::Box_intersection_d::Box_d<float, 3, CGAL::Box_intersection_d::ID_NONE> {
  public:
   using ID = std::size_t;
-  Box(double lo[3], double hi[3], std::uint32_t t) : Box_d(lo, hi), t_(t) {}
+  Box(float lo[3], float hi[3], std::uint32_t t) : Box_d(lo, hi), t_(t) {}
   ID id() const { return t_; }
   std::uint32_t info() const { return t_; }
 
@@ -65,12 +67,24 @@ Axes box_axes(const TriangleMesh& m) {
   return {next_axis(worst), worst, next_axis(next_axis(worst))};
 }
 
+// Single precision rounded outwards: a box holds its triangle's, so no pair is lost, and the pairs
+// it adds are settled by the pair test like any other. Half the bytes a box for the sweeps.
+float float_below(double x) {
+  const float f = float(x);
+  return double(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+float float_above(double x) {
+  const float f = float(x);
+  return double(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+
 Box box_of(const TriangleMesh& m, std::uint32_t t, const Axes& axes) {
-  double lo[3], hi[3];
+  float lo[3], hi[3];
   for (int b = 0; b < 3; ++b) {
     const int a = axes[b];
-    lo[b] = hi[b] = m.vertices[m.triangles[t][0]][a];
-    for (int c = 1; c < 3; ++c) lo[b] = std::min(lo[b], m.vertices[m.triangles[t][c]][a]), hi[b] = std::max(hi[b], m.vertices[m.triangles[t][c]][a]);
+    double l = m.vertices[m.triangles[t][0]][a], h = l;
+    for (int c = 1; c < 3; ++c) l = std::min(l, m.vertices[m.triangles[t][c]][a]), h = std::max(h, m.vertices[m.triangles[t][c]][a]);
+    lo[b] = float_below(l), hi[b] = float_above(h);
   }
   return Box(lo, hi, t);
 }
@@ -216,7 +230,7 @@ Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n) {
   double lo[3], hi[3];
   for (int a = 0; a < 3; ++a) lo[a] = boxes.front().min_coord(a), hi[a] = boxes.front().max_coord(a);
   for (const Box& b : boxes)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], b.min_coord(a)), hi[a] = std::max(hi[a], b.max_coord(a));
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(b.min_coord(a))), hi[a] = std::max(hi[a], double(b.max_coord(a)));
   for (int a = 1; a < 3; ++a)
     if (hi[a] - lo[a] > hi[s.axis] - lo[s.axis]) s.axis = a;
   std::vector<double> ends;

@@ -1,10 +1,11 @@
 // Google Benchmark for the hot kernels: clipping one triangle by one cell, the scan conversion of
-// one body, the line walk, and actual shape mapping of one step. Figures are for comparison
+// one body, the line walk, actual shape mapping of one step, and the self-intersection test. Figures are for comparison
 // between runs on the same machine (scripts/bench prints ratios, not absolute claims).
 #include <cutcell/asm.hpp>
 #include <cutcell/candidates.hpp>
 #include <cutcell/clip.hpp>
 #include <cutcell/fill.hpp>
+#include <cutcell/geometry.hpp>
 #include <cutcell/mesher.hpp>
 #include <cutcell/writers.hpp>
 
@@ -16,13 +17,15 @@
 namespace {
 using namespace cutcell;
 
+Body reference_body(const std::string& file) {
+  Reporter quiet{[](const std::string&) {}, nullptr};
+  auto bodies = read_bodies({std::string(CUTCELL_SOURCE_DIR) + "/reference_models/" + file}, quiet);
+  mesh::prepare_normal_signs(bodies[0].mesh, 1);
+  return bodies[0];
+}
+
 const Body& pulley() {
-  static const Body body = [] {
-    Reporter quiet{[](const std::string&) {}, nullptr};
-    auto bodies = read_bodies({std::string(CUTCELL_SOURCE_DIR) + "/reference_models/casting_pulley.stl"}, quiet);
-    mesh::prepare_normal_signs(bodies[0].mesh, 1);
-    return bodies[0];
-  }();
+  static const Body body = reference_body("casting_pulley.stl");
   return body;
 }
 
@@ -88,6 +91,17 @@ void BM_ShapeMappingStep(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(mapper.map(fill).polygons.size());
 }
 BENCHMARK(BM_ShapeMappingStep)->Arg(129500)->Arg(3496500)->Unit(benchmark::kMillisecond);
+
+// The validation's pair tests on one thread: the pulley (49,920 triangles), and the casting set's
+// sprue, whose two caps are fans of 800 triangles around a centre (every pair of a fan's boxes
+// overlaps there).
+void BM_SelfIntersections(benchmark::State& state, const char* file) {
+  const Body b = reference_body(file);
+  for (auto _ : state) benchmark::DoNotOptimize(geometry::self_intersections(b.mesh, nullptr, 1, 1).size());
+  state.SetItemsProcessed(state.iterations() * b.mesh.triangles.size());
+}
+BENCHMARK_CAPTURE(BM_SelfIntersections, pulley, "casting_pulley.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SelfIntersections, sprue, "casting/sprue.stl")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
