@@ -122,9 +122,24 @@ bool folded_onto_each_other(const Vec3& u, const Vec3& v, const Vec3& r, const V
   return orient3d(u, v, r, s) == 0;
 }
 
+// A triangle's plane: the filter, or for a triangle whose corners share one coordinate (faces
+// parallel to an axis are most of a machined part, and a cap's fan is in hundreds of pairs of
+// coplanar triangles) that axis and value, whose side is an exact comparison.
+struct TrianglePlane {
+  PlaneFilter filter;
+  int flat_axis;  // -1: none
+  double value;
+  int side(const Vec3& d) const { return flat_axis < 0 ? filter.side(d) : (d[flat_axis] > value) - (d[flat_axis] < value); }
+};
+TrianglePlane plane_of(const Vec3& a, const Vec3& b, const Vec3& c) {
+  for (int k = 0; k < 3; ++k)
+    if (a[k] == b[k] && a[k] == c[k]) return {PlaneFilter(a, b, c), k, a[k]};
+  return {PlaneFilter(a, b, c), -1, 0.0};
+}
+
 // Whether every corner of `other` not shared with t lies strictly on one side of t's plane, as
 // far as the filter can tell: then the triangles meet at most in their shared corners.
-bool strictly_on_one_side_of_plane(const PlaneFilter& plane, const std::array<const Vec3*, 3>& other, const std::array<bool, 3>& shared) {
+bool strictly_on_one_side_of_plane(const TrianglePlane& plane, const std::array<const Vec3*, 3>& other, const std::array<bool, 3>& shared) {
   int side = 0;
   for (int k = 0; k < 3; ++k) {
     if (shared[k]) continue;
@@ -154,6 +169,63 @@ bool separated_by_an_edge_line(const std::array<const Vec3*, 3>& t, const std::a
   return false;
 }
 
+// Whether direction d (from v) lies in the turn from a to b, counter-clockwise when s = 1 (a turn
+// of less than half a circle), past a and up to b: (a, b]. Exact, in the projection (x, y).
+bool in_turn(const Vec3& v, const Vec3& a, const Vec3& b, const Vec3& d, int x, int y, int s) {
+  if (s * orient2d(v[x], v[y], a[x], a[y], d[x], d[y]) <= 0) return false;
+  if (const int o = s * orient2d(v[x], v[y], d[x], d[y], b[x], b[y]); o != 0) return o > 0;
+  // d and b collinear with v: the same direction, by the signs of exact differences
+  const int k = d[x] != v[x] ? x : y;
+  return (d[k] > v[k]) == (b[k] > v[k]);
+}
+
+// Each vertex whose triangles all lie in one plane parallel to an axis, turn the same way in it and
+// go round it exactly once. Two of them that share only that vertex meet only there: their angles
+// at it are disjoint. Such pairs are most of a cap's: every two triangles of a fan round a centre
+// have overlapping boxes (640,000 pairs on the sprue's two caps). The triangles around a vertex
+// form closed cycles (each corner after it starts one triangle and ends one); the cycles go round
+// it as often as the turns of all triangles pass one fixed direction, and each cycle at least once.
+std::vector<std::uint8_t> flat_simple_stars(const TriangleMesh& m, const std::vector<TrianglePlane>& planes,
+                                            const std::vector<Projection>& projections) {
+  const std::size_t n = m.vertices.size();
+  std::vector<std::uint32_t> start(n + 1, 0);
+  for (const auto& t : m.triangles)
+    for (const auto v : t) ++start[v + 1];
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<std::uint32_t> star(start.back()), fill(start.begin(), start.end() - 1);
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+    for (const auto v : m.triangles[t]) star[fill[v]++] = t;
+  std::vector<std::uint8_t> simple(n, 0);
+  std::vector<std::uint32_t> firsts, seconds;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const std::uint32_t* begin = star.data() + start[v];
+    const std::uint32_t* end = star.data() + start[v + 1];
+    if (end - begin < 3) continue;
+    const TrianglePlane& p0 = planes[*begin];
+    const Projection& q0 = projections[*begin];
+    const bool flat = p0.flat_axis >= 0 && q0.sign != 0 && std::all_of(begin, end, [&](std::uint32_t t) {
+      return planes[t].flat_axis == p0.flat_axis && planes[t].value == p0.value && projections[t].x == q0.x &&
+             projections[t].y == q0.y && projections[t].sign == q0.sign;
+    });
+    if (!flat) continue;
+    firsts.clear(), seconds.clear();
+    for (const std::uint32_t* t = begin; t != end; ++t) {
+      const Tri& c = m.triangles[*t];
+      const int i = c[0] == v ? 0 : c[1] == v ? 1 : 2;
+      firsts.push_back(c[(i + 1) % 3]), seconds.push_back(c[(i + 2) % 3]);
+    }
+    const Vec3& d = m.vertices[firsts.front()];
+    int turns = 0;
+    for (std::size_t k = 0; k < firsts.size() && turns < 2; ++k)
+      turns += in_turn(m.vertices[v], m.vertices[firsts[k]], m.vertices[seconds[k]], d, q0.x, q0.y, q0.sign);
+    if (turns != 1) continue;
+    std::sort(firsts.begin(), firsts.end());
+    std::sort(seconds.begin(), seconds.end());
+    simple[v] = firsts == seconds;
+  }
+  return simple;
+}
+
 // The planes and projections of all triangles are computed once: a triangle of the union's cut
 // faces is in hundreds of pairs (3.3 million pairs for 18,000 triangles on the casting set).
 class PairTest {
@@ -162,9 +234,10 @@ class PairTest {
     planes_.reserve(m.triangles.size());
     projections_.reserve(m.triangles.size());
     for (const auto& t : m.triangles) {
-      planes_.emplace_back(at(t[0]), at(t[1]), at(t[2]));
+      planes_.push_back(plane_of(at(t[0]), at(t[1]), at(t[2])));
       projections_.push_back(projection_of(at(t[0]), at(t[1]), at(t[2])));
     }
+    simple_star_ = flat_simple_stars(m, planes_, projections_);
   }
 
   bool intersect(std::uint32_t f, std::uint32_t g) const {
@@ -180,6 +253,7 @@ class PairTest {
       const int s = int(std::find(b_shared.begin(), b_shared.end(), false) - b_shared.begin());
       return folded_onto_each_other(at(a[(r + 1) % 3]), at(a[(r + 2) % 3]), at(a[r]), at(b[s]), projections_[f]);
     }
+    if (shared == 1 && simple_star_[a[a_shared[0] ? 0 : a_shared[1] ? 1 : 2]]) return false;
     const std::array<const Vec3*, 3> pa{&at(a[0]), &at(a[1]), &at(a[2])}, pb{&at(b[0]), &at(b[1]), &at(b[2])};
     if (strictly_on_one_side_of_plane(planes_[f], pb, b_shared) || strictly_on_one_side_of_plane(planes_[g], pa, a_shared)) return false;
     if (separated_by_an_edge_line(pa, a, pb, b, projections_[f]) || separated_by_an_edge_line(pb, b, pa, a, projections_[g])) return false;
@@ -207,8 +281,9 @@ class PairTest {
   }
 
   const TriangleMesh& m_;
-  std::vector<PlaneFilter> planes_;
+  std::vector<TrianglePlane> planes_;
   std::vector<Projection> projections_;
+  std::vector<std::uint8_t> simple_star_;  // per vertex: flat_simple_stars()
 };
 
 // Slabs across the longest side of the model for threads to work on side by side, bounded at

@@ -10,6 +10,7 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <cmath>
 #include <optional>
 #include <random>
 
@@ -114,6 +115,56 @@ TEST(SelfIntersections, RealMeshesGiveCgalsPairs) {
   }
   EXPECT_GE(compared, 8);
   EXPECT_GE(with_pairs, 2);
+}
+
+// A cone whose flat base is a fan round its centre going round `laps` times (the rim's corners at
+// two radii, so that no two coincide), in the plane z = 0.25 (a flat fan's pairs that share only
+// the centre are settled without a test when the fan goes round once).
+TriangleMesh fan_cone(int per_lap, int laps) {
+  TriangleMesh m;
+  const int n = per_lap * laps;
+  m.vertices.push_back({0, 0, 0.25});  // centre
+  m.vertices.push_back({0, 0, 1.5});   // apex
+  for (int i = 0; i < n; ++i) {
+    const double angle = 2 * M_PI * i / per_lap, radius = i / per_lap % 2 ? 0.75 : 1.0;
+    m.vertices.push_back({radius * std::cos(angle), radius * std::sin(angle), 0.25});
+  }
+  for (std::uint32_t i = 0; i < std::uint32_t(n); ++i) {
+    const std::uint32_t a = 2 + i, b = 2 + (i + 1) % n;
+    m.triangles.push_back({0, b, a});
+    m.triangles.push_back({1, a, b});
+  }
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) m.facet.push_back(std::uint32_t(t + 1));
+  return m;
+}
+
+TEST(SelfIntersections, FlatFansAsCgal) {
+  const auto once = fan_cone(40, 1);
+  EXPECT_EQ(cgal_pairs(once), std::make_optional(decltype(geometry::self_intersections(once, nullptr, 1)){}));
+  EXPECT_TRUE(geometry::self_intersections(once, nullptr, std::size_t(-1)).empty());
+  const auto twice = fan_cone(40, 2);
+  const auto theirs = cgal_pairs(twice);
+  ASSERT_TRUE(theirs);
+  const auto ours = geometry::self_intersections(twice, nullptr, std::size_t(-1));
+  EXPECT_EQ(ours, *theirs);
+  // among them pairs of the base that share only the centre (even triangles are the base's)
+  const auto base_pair = [&](const auto& p) {
+    const Tri &a = twice.triangles[p.first], &b = twice.triangles[p.second];
+    return p.first % 2 == 0 && p.second % 2 == 0 && a[1] != b[2] && a[2] != b[1];
+  };
+  EXPECT_GT(std::count_if(ours.begin(), ours.end(), base_pair), 40);
+  // An open fan of three that overlaps itself though its turns pass the first corner's direction
+  // once (from 200 to 370 degrees): not a closed cycle round the centre.
+  TriangleMesh open;
+  open.vertices.push_back({0, 0, 0.25});
+  for (const auto [degrees, radius] : {std::pair{0.0, 1.0}, {120.0, 1.0}, {240.0, 1.0}, {200.0, 0.8}, {10.0, 0.9}})
+    open.vertices.push_back({radius * std::cos(degrees * M_PI / 180), radius * std::sin(degrees * M_PI / 180), 0.25});
+  open.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 4, 5}};
+  open.facet = {1, 2, 3};
+  const auto open_theirs = cgal_pairs(open);
+  ASSERT_TRUE(open_theirs);
+  EXPECT_FALSE(open_theirs->empty());
+  EXPECT_EQ(geometry::self_intersections(open, nullptr, std::size_t(-1)), *open_theirs);
 }
 
 // `changed` limits the pairs to those with a changed triangle; max_pairs keeps the smallest, for
