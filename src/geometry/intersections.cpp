@@ -334,11 +334,15 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
   all.reserve(mesh.triangles.size());
   const Axes axes = box_axes(mesh);
   for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t, axes));
-  std::vector<Box> query;  // with `changed`: pairs of unchanged triangles cannot intersect
-  if (changed)
-    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t)
-      if ((*changed)[t]) query.push_back(all[t]);
-  const Slabs slabs = slabs_for(all, threads <= 1 ? 1 : std::size_t(threads));
+  // With `changed`, pairs of unchanged triangles cannot intersect: the changed ones are tested
+  // among themselves and against the rest, so that no pair comes up twice.
+  std::vector<Box> query, rest;
+  if (changed) {
+    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) ((*changed)[t] ? query : rest).push_back(all[t]);
+    all.clear();
+    if (query.empty()) return {};
+  }
+  const Slabs slabs = slabs_for(changed ? query : all, threads <= 1 ? 1 : std::size_t(threads));
   std::vector<Pairs> found(slabs.count());
   // Each slab keeps its smallest pairs, so the answer is the smallest max_pairs for any slabs.
   auto keep_smallest = [max_pairs](Pairs& p) {
@@ -350,16 +354,17 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
     auto check = [&](const Box& a, const Box& b) {
       const std::uint32_t f = a.info(), g = b.info();
       if (f == g || slabs.of(std::max(a.min_coord(slabs.axis), b.min_coord(slabs.axis))) != k) return;
-      if (changed && (*changed)[g] && g < f) return;  // both changed: it comes up twice
       if (!test.intersect(f, g)) return;
       out.push_back(std::minmax(f, g));
       if (out.size() >= 2 * max_pairs) keep_smallest(out);
     };
-    std::vector<Box> boxes = slabs.count() == 1 ? all : in_slab(all, slabs, k);
+    auto slab_of = [&](const std::vector<Box>& boxes) { return slabs.count() == 1 ? boxes : in_slab(boxes, slabs, k); };
     if (changed) {
-      std::vector<Box> part = slabs.count() == 1 ? query : in_slab(query, slabs, k);
-      CGAL::box_intersection_d(part.begin(), part.end(), boxes.begin(), boxes.end(), check, kCutoff);
+      std::vector<Box> part = slab_of(query), others = slab_of(rest);
+      CGAL::box_self_intersection_d(part.begin(), part.end(), check, kCutoff);
+      CGAL::box_intersection_d(part.begin(), part.end(), others.begin(), others.end(), check, kCutoff);
     } else {
+      std::vector<Box> boxes = slab_of(all);
       CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), check, kCutoff);
     }
     keep_smallest(out);
