@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
+#include <numeric>
 
 #include <unistd.h>
 #include <cmath>
@@ -166,14 +168,48 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
   return bodies;
 }
 
-// Topology and self-intersections of every body. After a union, only the bodies it made are
-// checked for self-intersections, near what it changed.
+namespace {
+// The topology checks of all bodies, one a thread at a time, the largest first (each is serial;
+// the casting set's fourteen took 25 ms one after another). Each body's warnings and error are
+// kept for the caller to report in body order.
+struct TopologyOutcome {
+  geometry::BodyCheck check;
+  std::vector<std::string> warnings;
+  std::exception_ptr error;
+};
+std::vector<TopologyOutcome> check_topologies(std::vector<Body>& bodies, int threads) {
+  std::vector<TopologyOutcome> out(bodies.size());
+  std::vector<std::size_t> order(bodies.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return bodies[a].mesh.triangles.size() > bodies[b].mesh.triangles.size();
+  });
+  parallel_for(order.size(), threads, [&](std::size_t k) {
+    TopologyOutcome& o = out[order[k]];
+    try {
+      o.check = geometry::check_topology(bodies[order[k]], [&o](const std::string& w) { o.warnings.push_back(w); });
+    } catch (...) {
+      o.error = std::current_exception();
+    }
+  });
+  return out;
+}
+}  // namespace
+
+// Topology and self-intersections of every body, reported as if one body were checked after the
+// other (its warnings, then its first error). After a union, only the bodies it made are checked
+// for self-intersections, near what it changed.
 std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                                  const geometry::UnionReport* unions, int threads) {
   std::vector<geometry::BodyCheck> checks;
   std::size_t group = 0;  // the union bodies come in the order of their groups
-  for (Body& b : bodies) {
-    checks.push_back(geometry::check_topology(b, warn));
+  auto topology = check_topologies(bodies, threads);
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    Body& b = bodies[i];
+    if (warn)
+      for (const auto& w : topology[i].warnings) warn(w);
+    if (topology[i].error) std::rethrow_exception(topology[i].error);
+    checks.push_back(topology[i].check);
     if (!unions) {
       geometry::check_self_intersections(b, nullptr, threads);
     } else if (b.source.starts_with("union of")) {

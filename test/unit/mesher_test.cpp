@@ -294,6 +294,32 @@ TEST(Validation, SelfIntersectionIsAnError) {
   }
 }
 
+// The bodies' topology is checked side by side, but warnings and the error come as if each body
+// were checked in turn: the first body's flipped facet is reported, then its self-intersection,
+// not the open surface of a later body (found first when the bodies run side by side).
+TEST(Validation, BodiesAreReportedInTheirOrder) {
+  auto flipped_and_crossing = merged(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5}));
+  std::swap(flipped_and_crossing.triangles[3][1], flipped_and_crossing.triangles[3][2]);
+  auto open = box({3, 0, 0}, {4, 1, 1});
+  open.triangles.pop_back();
+  for (int threads : {1, 2, 3}) {
+    std::vector<std::string> warnings;
+    Reporter rep{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
+    MeshSettings s;
+    s.grid = cells_grid(1000);
+    s.threads = threads;
+    s.union_bodies = false;
+    try {
+      mesh_bodies({make_body(flipped_and_crossing, 1, "first.stl"), make_body(open, 2, "second.stl"), make_body(open, 3, "third.stl")}, s, rep);
+      FAIL() << "no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("first.stl: the surface intersects itself"), std::string::npos) << e.what();
+    }
+    ASSERT_EQ(warnings.size(), 1u) << threads << " threads";
+    EXPECT_NE(warnings[0].find("first.stl: re-oriented 1 facet"), std::string::npos) << warnings[0];
+  }
+}
+
 TEST(Validation, NestedShellsWithSameOrientationAreAnError) {
   auto m = merged(box({0, 0, 0}, {1, 1, 1}), box({0.3, 0.3, 0.3}, {0.6, 0.6, 0.6}));  // cavity not inverted
   EXPECT_THROW(mesh_one(make_body(m), cells_grid(2000)), Error);
