@@ -67,16 +67,19 @@ class ExactVolume {
     for (std::size_t i = 0; i < m.vertices.size(); ++i)
       for (int a = 0; a < 3; ++a) scaled_[i][a] = integer(m.vertices[i][a]);
   }
+  // In place (mul, submul, addmul): the expression b1*c2 - b2*c1 made a GMP temporary, a heap
+  // allocation, for every term.
   mpz_class six_volume(const std::vector<std::uint32_t>& facets) const {
-    mpz_class sum = 0, t1, t2;
+    mpz_class sum = 0, cross;
+    mpz_ptr s = sum.get_mpz_t(), x = cross.get_mpz_t();
     for (auto t : facets) {
       const auto &a = scaled_[m_.triangles[t][0]], &b = scaled_[m_.triangles[t][1]], &c = scaled_[m_.triangles[t][2]];
-      t1 = b[1] * c[2] - b[2] * c[1];
-      sum += a[0] * t1;
-      t2 = b[2] * c[0] - b[0] * c[2];
-      sum += a[1] * t2;
-      t1 = b[0] * c[1] - b[1] * c[0];
-      sum += a[2] * t1;
+      for (int k = 0; k < 3; ++k) {
+        const int i = (k + 1) % 3, j = (k + 2) % 3;  // a_k (b_i c_j - b_j c_i)
+        mpz_mul(x, b[i].get_mpz_t(), c[j].get_mpz_t());
+        mpz_submul(x, b[j].get_mpz_t(), c[i].get_mpz_t());
+        mpz_addmul(s, a[k].get_mpz_t(), x);
+      }
     }
     return sum;
   }
@@ -126,7 +129,9 @@ void check_duplicates(const TriangleMesh& m, const std::string& where) {
     std::sort(k.begin(), k.end());
     sorted.push_back({k, t});
   }
-  std::sort(sorted.begin(), sorted.end());
+  // Stable, by the corners alone (made in facet order): std::sort fell back to heapsort on
+  // meshes written strip by strip, 16% of this check on the pulley.
+  std::stable_sort(sorted.begin(), sorted.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   auto same_turn = [&](std::uint32_t a, std::uint32_t b) {
     const Tri &x = m.triangles[a], &y = m.triangles[b];
     for (int r = 0; r < 3; ++r)

@@ -1,5 +1,5 @@
 // Google Benchmark for the hot kernels: clipping one triangle by one cell, the scan conversion of
-// one body, the line walk, actual shape mapping of one step, and the self-intersection test. Figures are for comparison
+// one body, the line walk, actual shape mapping of one step, the self-intersection test and the topology check. Figures are for comparison
 // between runs on the same machine (scripts/bench prints ratios, not absolute claims).
 #include <cutcell/asm.hpp>
 #include <cutcell/candidates.hpp>
@@ -102,6 +102,19 @@ void BM_SelfIntersections(benchmark::State& state, const char* file) {
 }
 BENCHMARK_CAPTURE(BM_SelfIntersections, pulley, "casting_pulley.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SelfIntersections, sprue, "casting/sprue.stl")->Unit(benchmark::kMillisecond);
+
+// The topology check (edges, orientation, the exact volume) of one body, on a fresh copy each time.
+void BM_TopologyCheck(benchmark::State& state, const char* file) {
+  const Body b = reference_body(file);
+  for (auto _ : state) {
+    state.PauseTiming();
+    Body copy = b;
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(geometry::check_topology(copy, {}).volume);
+  }
+  state.SetItemsProcessed(state.iterations() * b.mesh.triangles.size());
+}
+BENCHMARK_CAPTURE(BM_TopologyCheck, pulley, "casting_pulley.stl")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
