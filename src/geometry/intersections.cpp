@@ -169,61 +169,85 @@ bool separated_by_an_edge_line(const std::array<const Vec3*, 3>& t, const std::a
   return false;
 }
 
+// orient2d of (p, q, r) in the projection (x, y), with the case of two points on a line parallel
+// to an axis first: a flat face's corners are often in line along its straight edges, and the
+// exact fallback costs a microsecond. A product with an exactly zero difference is exactly zero.
+int orient_in_plane(const Vec3& p, const Vec3& q, const Vec3& r, int x, int y) {
+  if ((q[x] == p[x] || r[y] == p[y]) && (q[y] == p[y] || r[x] == p[x])) return 0;
+  return orient2d(p[x], p[y], q[x], q[y], r[x], r[y]);
+}
+
 // Whether direction d (from v) lies in the turn from a to b, counter-clockwise when s = 1 (a turn
 // of less than half a circle), past a and up to b: (a, b]. Exact, in the projection (x, y).
 bool in_turn(const Vec3& v, const Vec3& a, const Vec3& b, const Vec3& d, int x, int y, int s) {
-  if (s * orient2d(v[x], v[y], a[x], a[y], d[x], d[y]) <= 0) return false;
-  if (const int o = s * orient2d(v[x], v[y], d[x], d[y], b[x], b[y]); o != 0) return o > 0;
+  if (s * orient_in_plane(v, a, d, x, y) <= 0) return false;
+  if (const int o = s * orient_in_plane(v, d, b, x, y); o != 0) return o > 0;
   // d and b collinear with v: the same direction, by the signs of exact differences
   const int k = d[x] != v[x] ? x : y;
   return (d[k] > v[k]) == (b[k] > v[k]);
 }
 
-// Each vertex whose triangles all lie in one plane parallel to an axis, turn the same way in it and
-// go round it exactly once. Two of them that share only that vertex meet only there: their angles
-// at it are disjoint. Such pairs are most of a cap's: every two triangles of a fan round a centre
-// have overlapping boxes (640,000 pairs on the sprue's two caps). The triangles around a vertex
-// form closed cycles (each corner after it starts one triangle and ends one); the cycles go round
-// it as often as the turns of all triangles pass one fixed direction, and each cycle at least once.
-std::vector<std::uint8_t> flat_simple_stars(const TriangleMesh& m, const std::vector<TrianglePlane>& planes,
-                                            const std::vector<Projection>& projections) {
+// For each vertex and axis, whether the vertex's triangles that lie in the plane through it
+// across that axis have disjoint angles at it: then two of them that share only the vertex meet
+// only there. Such pairs are most of a flat face's: every two triangles of a fan round a centre
+// have overlapping boxes (640,000 pairs on the sprue's two caps), and so have those of a
+// corefined face round its corners (the casting set's union: 320,000). The angles are disjoint
+// when the triangles turn the same way and, linked corner to corner, make one closed cycle round
+// the vertex that goes round once, or one open chain that turns less than a full circle: the
+// number of turns that pass the direction of the first corner (the chain's start) is then 1 for
+// the cycle and 0 for the chain (more cycles or chains: not claimed). Bit a of a vertex: axis a.
+std::vector<std::uint8_t> disjoint_flat_angles(const TriangleMesh& m, const std::vector<TrianglePlane>& planes,
+                                               const std::vector<Projection>& projections) {
   const std::size_t n = m.vertices.size();
   std::vector<std::uint32_t> start(n + 1, 0);
-  for (const auto& t : m.triangles)
-    for (const auto v : t) ++start[v + 1];
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+    if (planes[t].flat_axis >= 0)
+      for (const auto v : m.triangles[t]) ++start[v + 1];
   for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
   std::vector<std::uint32_t> star(start.back()), fill(start.begin(), start.end() - 1);
   for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
-    for (const auto v : m.triangles[t]) star[fill[v]++] = t;
-  std::vector<std::uint8_t> simple(n, 0);
-  std::vector<std::uint32_t> firsts, seconds;
+    if (planes[t].flat_axis >= 0)
+      for (const auto v : m.triangles[t]) star[fill[v]++] = t;
+  std::vector<std::uint8_t> disjoint(n, 0);
+  std::vector<std::uint32_t> firsts, seconds, sorted_firsts, sorted_seconds;
   for (std::uint32_t v = 0; v < n; ++v) {
-    const std::uint32_t* begin = star.data() + start[v];
-    const std::uint32_t* end = star.data() + start[v + 1];
-    if (end - begin < 3) continue;
-    const TrianglePlane& p0 = planes[*begin];
-    const Projection& q0 = projections[*begin];
-    const bool flat = p0.flat_axis >= 0 && q0.sign != 0 && std::all_of(begin, end, [&](std::uint32_t t) {
-      return planes[t].flat_axis == p0.flat_axis && planes[t].value == p0.value && projections[t].x == q0.x &&
-             projections[t].y == q0.y && projections[t].sign == q0.sign;
-    });
-    if (!flat) continue;
-    firsts.clear(), seconds.clear();
-    for (const std::uint32_t* t = begin; t != end; ++t) {
-      const Tri& c = m.triangles[*t];
-      const int i = c[0] == v ? 0 : c[1] == v ? 1 : 2;
-      firsts.push_back(c[(i + 1) % 3]), seconds.push_back(c[(i + 2) % 3]);
+    int on_axis[3] = {0, 0, 0};
+    for (std::uint32_t k = start[v]; k < start[v + 1]; ++k) ++on_axis[planes[star[k]].flat_axis];
+    for (int axis = 0; axis < 3; ++axis) {
+      if (on_axis[axis] < 2) continue;  // no pair
+      firsts.clear(), seconds.clear();
+      int sign = 0;
+      bool same_turn = true;
+      for (std::uint32_t k = start[v]; k < start[v + 1]; ++k) {
+        const std::uint32_t t = star[k];
+        if (planes[t].flat_axis != axis) continue;
+        const Tri& c = m.triangles[t];
+        const int i = c[0] == v ? 0 : c[1] == v ? 1 : 2;
+        firsts.push_back(c[(i + 1) % 3]), seconds.push_back(c[(i + 2) % 3]);
+        if (!sign) sign = projections[t].sign;
+        same_turn = same_turn && projections[t].sign == sign && sign != 0;
+      }
+      if (!same_turn) continue;
+      sorted_firsts = firsts, sorted_seconds = seconds;
+      std::sort(sorted_firsts.begin(), sorted_firsts.end());
+      std::sort(sorted_seconds.begin(), sorted_seconds.end());
+      if (std::adjacent_find(sorted_firsts.begin(), sorted_firsts.end()) != sorted_firsts.end() ||
+          std::adjacent_find(sorted_seconds.begin(), sorted_seconds.end()) != sorted_seconds.end())
+        continue;  // a corner starts (or ends) two triangles: more than one cycle or chain meet here
+      std::size_t unmatched = 0;
+      std::uint32_t chain_start = firsts.front();
+      for (const std::uint32_t f : firsts)
+        if (!std::binary_search(sorted_seconds.begin(), sorted_seconds.end(), f)) ++unmatched, chain_start = f;
+      if (unmatched > 1) continue;
+      const int x = next_axis(axis), y = next_axis(x);
+      const Vec3& d = m.vertices[chain_start];
+      int turns = 0;
+      for (std::size_t k = 0; k < firsts.size() && turns < 2; ++k)
+        turns += in_turn(m.vertices[v], m.vertices[firsts[k]], m.vertices[seconds[k]], d, x, y, sign);
+      if (turns == (unmatched ? 0 : 1)) disjoint[v] |= std::uint8_t(1u << axis);
     }
-    const Vec3& d = m.vertices[firsts.front()];
-    int turns = 0;
-    for (std::size_t k = 0; k < firsts.size() && turns < 2; ++k)
-      turns += in_turn(m.vertices[v], m.vertices[firsts[k]], m.vertices[seconds[k]], d, q0.x, q0.y, q0.sign);
-    if (turns != 1) continue;
-    std::sort(firsts.begin(), firsts.end());
-    std::sort(seconds.begin(), seconds.end());
-    simple[v] = firsts == seconds;
   }
-  return simple;
+  return disjoint;
 }
 
 // The planes and projections of all triangles are computed once: a triangle of the union's cut
@@ -237,7 +261,7 @@ class PairTest {
       planes_.push_back(plane_of(at(t[0]), at(t[1]), at(t[2])));
       projections_.push_back(projection_of(at(t[0]), at(t[1]), at(t[2])));
     }
-    simple_star_ = flat_simple_stars(m, planes_, projections_);
+    disjoint_angles_ = disjoint_flat_angles(m, planes_, projections_);
   }
 
   bool intersect(std::uint32_t f, std::uint32_t g) const {
@@ -253,7 +277,9 @@ class PairTest {
       const int s = int(std::find(b_shared.begin(), b_shared.end(), false) - b_shared.begin());
       return folded_onto_each_other(at(a[(r + 1) % 3]), at(a[(r + 2) % 3]), at(a[r]), at(b[s]), projections_[f]);
     }
-    if (shared == 1 && simple_star_[a[a_shared[0] ? 0 : a_shared[1] ? 1 : 2]]) return false;
+    if (shared == 1 && planes_[f].flat_axis >= 0 && planes_[f].flat_axis == planes_[g].flat_axis &&
+        (disjoint_angles_[a[a_shared[0] ? 0 : a_shared[1] ? 1 : 2]] >> planes_[f].flat_axis & 1))
+      return false;
     const std::array<const Vec3*, 3> pa{&at(a[0]), &at(a[1]), &at(a[2])}, pb{&at(b[0]), &at(b[1]), &at(b[2])};
     if (strictly_on_one_side_of_plane(planes_[f], pb, b_shared) || strictly_on_one_side_of_plane(planes_[g], pa, a_shared)) return false;
     if (separated_by_an_edge_line(pa, a, pb, b, projections_[f]) || separated_by_an_edge_line(pb, b, pa, a, projections_[g])) return false;
@@ -283,7 +309,7 @@ class PairTest {
   const TriangleMesh& m_;
   std::vector<TrianglePlane> planes_;
   std::vector<Projection> projections_;
-  std::vector<std::uint8_t> simple_star_;  // per vertex: flat_simple_stars()
+  std::vector<std::uint8_t> disjoint_angles_;  // per vertex: disjoint_flat_angles()
 };
 
 // Slabs across the longest side of the model for threads to work on side by side, bounded at

@@ -119,7 +119,8 @@ TEST(SelfIntersections, RealMeshesGiveCgalsPairs) {
 
 // A cone whose flat base is a fan round its centre going round `laps` times (the rim's corners at
 // two radii, so that no two coincide), in the plane z = 0.25 (a flat fan's pairs that share only
-// the centre are settled without a test when the fan goes round once).
+// the centre are settled without a test when the fan goes round once, or when an open chain of
+// them turns less than a full circle).
 TriangleMesh fan_cone(int per_lap, int laps) {
   TriangleMesh m;
   const int n = per_lap * laps;
@@ -165,6 +166,19 @@ TEST(SelfIntersections, FlatFansAsCgal) {
   ASSERT_TRUE(open_theirs);
   EXPECT_FALSE(open_theirs->empty());
   EXPECT_EQ(geometry::self_intersections(open, nullptr, std::size_t(-1)), *open_theirs);
+  // Open chains of triangles round a centre, corner to corner, 30 degrees each: 300 degrees in
+  // all (no pair) and 540 (the second half lies on the first).
+  for (const int steps : {10, 18}) {
+    TriangleMesh chain;
+    chain.vertices.push_back({0, 0, -2.0});
+    for (int i = 0; i <= steps; ++i)
+      chain.vertices.push_back({(1.0 - 0.02 * i) * std::cos(i * M_PI / 6), (1.0 - 0.02 * i) * std::sin(i * M_PI / 6), -2.0});
+    for (std::uint32_t i = 0; i < std::uint32_t(steps); ++i) chain.triangles.push_back({0, i + 1, i + 2}), chain.facet.push_back(i + 1);
+    const auto chain_theirs = cgal_pairs(chain);
+    ASSERT_TRUE(chain_theirs);
+    EXPECT_EQ(chain_theirs->empty(), steps == 10);
+    EXPECT_EQ(geometry::self_intersections(chain, nullptr, std::size_t(-1)), *chain_theirs) << steps << " steps";
+  }
 }
 
 // `changed` limits the pairs to those with a changed triangle; max_pairs keeps the smallest, for
