@@ -196,6 +196,11 @@ bool in_turn(const Vec3& v, const Vec3& a, const Vec3& b, const Vec3& d, int x, 
 // the vertex that goes round once, or one open chain that turns less than a full circle: the
 // number of turns that pass the direction of the first corner (the chain's start) is then 1 for
 // the cycle and 0 for the chain (more cycles or chains: not claimed). Bit a of a vertex: axis a.
+// Only fans: a vertex of a few triangles has few pairs, settled fast by the pair test, while its
+// turns can need exact arithmetic (a regular triangulation has corners in line through it):
+// fandisk_large's stars took 9 ms against 0.8 for the rest of the set-up.
+constexpr int kFan = 16;
+
 std::vector<std::uint8_t> disjoint_flat_angles(const TriangleMesh& m, const std::vector<TrianglePlane>& planes,
                                                const std::vector<Projection>& projections) {
   const std::size_t n = m.vertices.size();
@@ -214,7 +219,7 @@ std::vector<std::uint8_t> disjoint_flat_angles(const TriangleMesh& m, const std:
     int on_axis[3] = {0, 0, 0};
     for (std::uint32_t k = start[v]; k < start[v + 1]; ++k) ++on_axis[planes[star[k]].flat_axis];
     for (int axis = 0; axis < 3; ++axis) {
-      if (on_axis[axis] < 2) continue;  // no pair
+      if (on_axis[axis] < kFan) continue;
       firsts.clear(), seconds.clear();
       int sign = 0;
       bool same_turn = true;

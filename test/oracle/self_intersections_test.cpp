@@ -166,17 +166,17 @@ TEST(SelfIntersections, FlatFansAsCgal) {
   ASSERT_TRUE(open_theirs);
   EXPECT_FALSE(open_theirs->empty());
   EXPECT_EQ(geometry::self_intersections(open, nullptr, std::size_t(-1)), *open_theirs);
-  // Open chains of triangles round a centre, corner to corner, 30 degrees each: 300 degrees in
+  // Open chains of triangles round a centre, corner to corner, 15 degrees each: 300 degrees in
   // all (no pair) and 540 (the second half lies on the first).
-  for (const int steps : {10, 18}) {
+  for (const int steps : {20, 36}) {
     TriangleMesh chain;
     chain.vertices.push_back({0, 0, -2.0});
     for (int i = 0; i <= steps; ++i)
-      chain.vertices.push_back({(1.0 - 0.02 * i) * std::cos(i * M_PI / 6), (1.0 - 0.02 * i) * std::sin(i * M_PI / 6), -2.0});
+      chain.vertices.push_back({(1.0 - 0.01 * i) * std::cos(i * M_PI / 12), (1.0 - 0.01 * i) * std::sin(i * M_PI / 12), -2.0});
     for (std::uint32_t i = 0; i < std::uint32_t(steps); ++i) chain.triangles.push_back({0, i + 1, i + 2}), chain.facet.push_back(i + 1);
     const auto chain_theirs = cgal_pairs(chain);
     ASSERT_TRUE(chain_theirs);
-    EXPECT_EQ(chain_theirs->empty(), steps == 10);
+    EXPECT_EQ(chain_theirs->empty(), steps == 20);
     EXPECT_EQ(geometry::self_intersections(chain, nullptr, std::size_t(-1)), *chain_theirs) << steps << " steps";
   }
 }
