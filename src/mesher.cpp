@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <numeric>
 
 #include <unistd.h>
@@ -151,50 +152,74 @@ Vec3 local_frame(const Vec3& lo, const Vec3& hi) {
   return c;
 }
 
-}  // namespace
-
-std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter) {
-  if (inputs.empty()) fail(ErrorKind::Usage, "no input model given");
-  std::vector<Body> bodies;
-  for (const auto& path : inputs)
-    for (auto& soup : io::read_model(path, reporter.warning)) {
-      Body b;
-      b.id = int(bodies.size()) + 1;
-      b.source = soup.name.empty() ? path : path + " (solid '" + soup.name + "')";
-      b.mesh = io::weld(soup, reporter.warning);
-      bodies.push_back(std::move(b));
-    }
-  if (bodies.size() > 65535) fail(ErrorKind::BadInput, "more than 65535 bodies");
-  return bodies;
-}
-
-namespace {
-// The topology checks of all bodies, one a thread at a time, the largest first (each is serial;
-// the casting set's fourteen took 25 ms one after another). Each body's warnings and error are
-// kept for the caller to report in body order.
-struct TopologyOutcome {
-  geometry::BodyCheck check;
+// Work on items side by side (`order` says which first) whose warnings and first error are then
+// reported as if the items had run one after another: report() on each in turn.
+struct Outcome {
   std::vector<std::string> warnings;
   std::exception_ptr error;
+  void report(const WarningSink& warn) const {
+    if (warn)
+      for (const auto& w : warnings) warn(w);
+    if (error) std::rethrow_exception(error);
+  }
 };
-std::vector<TopologyOutcome> check_topologies(std::vector<Body>& bodies, int threads) {
-  std::vector<TopologyOutcome> out(bodies.size());
-  std::vector<std::size_t> order(bodies.size());
-  std::iota(order.begin(), order.end(), std::size_t(0));
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return bodies[a].mesh.triangles.size() > bodies[b].mesh.triangles.size();
-  });
+template <class Fn>
+std::vector<Outcome> side_by_side(const std::vector<std::size_t>& order, int threads, Fn&& fn) {
+  std::vector<Outcome> out(order.size());
   parallel_for(order.size(), threads, [&](std::size_t k) {
-    TopologyOutcome& o = out[order[k]];
+    Outcome& o = out[order[k]];
     try {
-      o.check = geometry::check_topology(bodies[order[k]], [&o](const std::string& w) { o.warnings.push_back(w); });
+      fn(order[k], [&o](const std::string& w) { o.warnings.push_back(w); });
     } catch (...) {
       o.error = std::current_exception();
     }
   });
   return out;
 }
+std::vector<std::size_t> largest_first(std::size_t n, const std::function<std::size_t(std::size_t)>& size) {
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return size(a) > size(b); });
+  return order;
+}
+
+// The topology checks of all bodies side by side, the largest first (each is serial; the casting
+// set's fourteen took 25 ms one after another).
+std::vector<Outcome> check_topologies(std::vector<Body>& bodies, std::vector<geometry::BodyCheck>& checks, int threads) {
+  checks.assign(bodies.size(), {});
+  return side_by_side(largest_first(bodies.size(), [&](std::size_t i) { return bodies[i].mesh.triangles.size(); }), threads,
+                      [&](std::size_t i, const WarningSink& warn) { checks[i] = geometry::check_topology(bodies[i], warn); });
+}
 }  // namespace
+
+// The files are read side by side, the largest first (a casting set is a dozen files).
+std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter, int threads) {
+  if (inputs.empty()) fail(ErrorKind::Usage, "no input model given");
+  std::vector<std::vector<Body>> per_file(inputs.size());
+  auto file_size = [&](std::size_t i) {
+    std::error_code ec;
+    const auto n = std::filesystem::file_size(inputs[i], ec);
+    return ec ? std::size_t(0) : std::size_t(n);
+  };
+  const auto outcomes = side_by_side(largest_first(inputs.size(), file_size), resolve_threads(threads), [&](std::size_t i, const WarningSink& warn) {
+    for (auto& soup : io::read_model(inputs[i], warn)) {
+      Body b;
+      b.source = soup.name.empty() ? inputs[i] : inputs[i] + " (solid '" + soup.name + "')";
+      b.mesh = io::weld(soup, warn);
+      per_file[i].push_back(std::move(b));
+    }
+  });
+  std::vector<Body> bodies;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    outcomes[i].report(reporter.warning);
+    for (Body& b : per_file[i]) {
+      b.id = int(bodies.size()) + 1;
+      bodies.push_back(std::move(b));
+    }
+  }
+  if (bodies.size() > 65535) fail(ErrorKind::BadInput, "more than 65535 bodies");
+  return bodies;
+}
 
 // Topology and self-intersections of every body, reported as if one body were checked after the
 // other (its warnings, then its first error). After a union, only the bodies it made are checked
@@ -203,13 +228,10 @@ std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, cons
                                                  const geometry::UnionReport* unions, int threads) {
   std::vector<geometry::BodyCheck> checks;
   std::size_t group = 0;  // the union bodies come in the order of their groups
-  auto topology = check_topologies(bodies, threads);
+  const auto topology = check_topologies(bodies, checks, threads);
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     Body& b = bodies[i];
-    if (warn)
-      for (const auto& w : topology[i].warnings) warn(w);
-    if (topology[i].error) std::rethrow_exception(topology[i].error);
-    checks.push_back(topology[i].check);
+    topology[i].report(warn);
     if (!unions) {
       geometry::check_self_intersections(b, nullptr, threads);
     } else if (b.source.starts_with("union of")) {
@@ -325,7 +347,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
 
 MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto bodies = read_bodies(options.inputs, reporter);
+  auto bodies = read_bodies(options.inputs, reporter, options.settings.threads);
   const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   MeshResult r = mesh_bodies(std::move(bodies), options.settings, reporter);
   r.timings.insert(r.timings.begin(), {"read", read_seconds});

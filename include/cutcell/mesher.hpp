@@ -72,8 +72,9 @@ struct MeshResult {
   Vec3 frame{0, 0, 0};
 };
 
-// Reads and validates the inputs (one body per file, or per solid block of an ASCII STL).
-std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter);
+// Reads and validates the inputs (one body per file, or per solid block of an ASCII STL), on up to
+// `threads` threads (0: all cores); warnings and errors as if read one after another.
+std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter, int threads = 1);
 // Meshes bodies that are already read and validated.
 // Bodies that intersect are unioned first unless settings.union_bodies is false.
 MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, const Reporter& reporter);

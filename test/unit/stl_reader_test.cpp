@@ -1,5 +1,6 @@
 #include <cutcell/error.hpp>
 #include <cutcell/io.hpp>
+#include <cutcell/mesher.hpp>
 
 #include "checks.hpp"
 #include "shapes.hpp"
@@ -52,6 +53,39 @@ std::string error_of(const std::string& bytes) {
     return e.what();
   }
   return "";
+}
+
+// Files are read side by side, the largest first, but bodies, warnings and the error come in the
+// order of the files: the first file's warning, then the second's error (not the third's warning,
+// though the third, the largest, is read first).
+TEST(ReadBodies, FilesInTheirOrderForAnyThreads) {
+  const auto dir = std::filesystem::temp_directory_path() / ("cutcell_read_bodies_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto no_end = [](const std::string& stl) { return stl.substr(0, stl.rfind("endsolid")); };
+  const std::string a = (dir / "a.stl").string(), b = (dir / "b.stl").string(), c = (dir / "c.stl").string();
+  std::ofstream(a) << no_end(ascii_stl(box({0, 0, 0}, {1, 1, 1})));
+  std::ofstream(b) << "";
+  std::ofstream(c) << no_end(ascii_stl(merged(box({2, 0, 0}, {3, 1, 1}), box({4, 0, 0}, {5, 1, 1}))));
+  for (int threads : {1, 2, 3}) {
+    std::vector<std::string> warnings;
+    Reporter rep{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
+    const auto bodies = read_bodies({a, c}, rep, threads);
+    ASSERT_EQ(bodies.size(), 2u);
+    EXPECT_EQ(bodies[0].source, a + " (solid 'part')");
+    EXPECT_EQ(bodies[0].id, 1);
+    EXPECT_EQ(bodies[1].source, c + " (solid 'part')");
+    EXPECT_EQ(bodies[1].id, 2);
+    EXPECT_EQ(warnings, (std::vector<std::string>{a + ": missing 'endsolid' at end of file", c + ": missing 'endsolid' at end of file"}));
+    warnings.clear();
+    try {
+      read_bodies({a, b, c}, rep, threads);
+      FAIL() << "no error";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), b + ": empty file");
+    }
+    EXPECT_EQ(warnings, (std::vector<std::string>{a + ": missing 'endsolid' at end of file"})) << threads << " threads";
+  }
+  std::filesystem::remove_all(dir);
 }
 
 // read_file takes the file's size as a hint only: a pipe (size 0) longer than its first buffer is
