@@ -181,6 +181,47 @@ TEST(SelfIntersections, FlatFansAsCgal) {
   }
 }
 
+// Random flat fans of 16-40 triangles round a centre (the size at which the fan rule applies):
+// open chains and closed cycles, turning up to one and a half times round, sometimes with a facet
+// turned over, a corner lifted out of the plane or a gap that makes two chains; our pairs must be
+// CGAL's in every case.
+TEST(SelfIntersections, RandomFlatFansMatchCgal) {
+  std::mt19937_64 rng(20261217);
+  std::uniform_real_distribution<double> step(0.05, 1.1), radius(0.5, 1.5), unit(0, 1);
+  int compared = 0, with_pairs = 0, without = 0;
+  for (int n = 0; n < 400; ++n) {
+    const int triangles = 16 + int(rng() % 25);
+    const bool cycle = n % 2;
+    TriangleMesh m;
+    m.vertices.push_back({0.25, -0.5, 3.0});  // centre
+    double angle = unit(rng);
+    const int corners = cycle ? triangles : triangles + 1;
+    // a cycle's steps add up to about one turn (or more, for some) so that its last triangle closes
+    // it; a chain's to 0.4-1.6 turns
+    const double turns = cycle ? (n % 8 == 1 ? 1.3 : 1.0) : 0.4 + 1.2 * unit(rng);
+    const double scale = turns * 2 * M_PI / (0.575 * triangles);
+    for (int i = 0; i < corners; ++i) {
+      const double r = radius(rng);
+      m.vertices.push_back({0.25 + r * std::cos(angle), -0.5 + r * std::sin(angle), n % 5 == 0 && i == 3 ? 3.1 : 3.0});
+      angle += std::min(3.0, step(rng) * scale);
+    }
+    for (std::uint32_t i = 0; i < std::uint32_t(triangles); ++i) {
+      const std::uint32_t a = 1 + i, b = 1 + (i + 1) % std::uint32_t(corners);
+      m.triangles.push_back(n % 7 == 0 && i == 5 ? Tri{0, b, a} : Tri{0, a, b});
+      m.facet.push_back(i + 1);
+    }
+    if (n % 6 == 3) m.triangles.erase(m.triangles.begin() + 8), m.facet.pop_back();  // two chains
+    const auto theirs = cgal_pairs(m);
+    if (!theirs) continue;
+    EXPECT_EQ(geometry::self_intersections(m, nullptr, std::size_t(-1)), *theirs) << "case " << n;
+    ++compared;
+    (theirs->empty() ? without : with_pairs)++;
+  }
+  EXPECT_GT(compared, 300);
+  EXPECT_GT(with_pairs, 50);
+  EXPECT_GT(without, 50);
+}
+
 // `changed` limits the pairs to those with a changed triangle; max_pairs keeps the smallest, for
 // any thread count.
 TEST(SelfIntersections, ChangedTrianglesAndMaxPairs) {
