@@ -18,8 +18,6 @@
 #include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
-#include <cmath>
-#include <limits>
 
 namespace cutcell::geometry {
 namespace {
@@ -67,24 +65,15 @@ Axes box_axes(const TriangleMesh& m) {
   return {next_axis(worst), worst, next_axis(next_axis(worst))};
 }
 
-// Single precision rounded outwards: a box holds its triangle's, so no pair is lost, and the pairs
-// it adds are settled by the pair test like any other. Half the bytes a box for the sweeps.
-float float_below(double x) {
-  const float f = float(x);
-  return double(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
-}
-float float_above(double x) {
-  const float f = float(x);
-  return double(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
-}
-
 Box box_of(const TriangleMesh& m, std::uint32_t t, const Axes& axes) {
   float lo[3], hi[3];
   for (int b = 0; b < 3; ++b) {
     const int a = axes[b];
     double l = m.vertices[m.triangles[t][0]][a], h = l;
     for (int c = 1; c < 3; ++c) l = std::min(l, m.vertices[m.triangles[t][c]][a]), h = std::max(h, m.vertices[m.triangles[t][c]][a]);
-    lo[b] = float_below(l), hi[b] = float_above(h);
+    // Single precision: half the bytes a box for the sweeps. Rounding is monotone, so boxes that
+    // overlap still do (the pairs it adds are settled by the pair test like any other).
+    lo[b] = float(l), hi[b] = float(h);
   }
   return Box(lo, hi, t);
 }
@@ -169,19 +158,11 @@ bool separated_by_an_edge_line(const std::array<const Vec3*, 3>& t, const std::a
   return false;
 }
 
-// orient2d of (p, q, r) in the projection (x, y), with the case of two points on a line parallel
-// to an axis first: a flat face's corners are often in line along its straight edges, and the
-// exact fallback costs a microsecond. A product with an exactly zero difference is exactly zero.
-int orient_in_plane(const Vec3& p, const Vec3& q, const Vec3& r, int x, int y) {
-  if ((q[x] == p[x] || r[y] == p[y]) && (q[y] == p[y] || r[x] == p[x])) return 0;
-  return orient2d(p[x], p[y], q[x], q[y], r[x], r[y]);
-}
-
 // Whether direction d (from v) lies in the turn from a to b, counter-clockwise when s = 1 (a turn
 // of less than half a circle), past a and up to b: (a, b]. Exact, in the projection (x, y).
 bool in_turn(const Vec3& v, const Vec3& a, const Vec3& b, const Vec3& d, int x, int y, int s) {
-  if (s * orient_in_plane(v, a, d, x, y) <= 0) return false;
-  if (const int o = s * orient_in_plane(v, d, b, x, y); o != 0) return o > 0;
+  if (s * orient2d(v[x], v[y], a[x], a[y], d[x], d[y]) <= 0) return false;
+  if (const int o = s * orient2d(v[x], v[y], d[x], d[y], b[x], b[y]); o != 0) return o > 0;
   // d and b collinear with v: the same direction, by the signs of exact differences
   const int k = d[x] != v[x] ? x : y;
   return (d[k] > v[k]) == (b[k] > v[k]);
