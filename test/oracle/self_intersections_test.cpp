@@ -232,6 +232,7 @@ TEST(SelfIntersections, ChangedTrianglesAndMaxPairs) {
   ASSERT_GE(all.size(), 2u);
   std::vector<std::uint8_t> changed(b.mesh.triangles.size());
   changed[all.front().second] = 1;
+  changed[all.back().first] = changed[all.back().second] = 1;  // a pair of two changed triangles
   std::vector<std::pair<std::uint32_t, std::uint32_t>> want;
   for (const auto& p : all)
     if (changed[p.first] || changed[p.second]) want.push_back(p);
