@@ -164,8 +164,8 @@ struct Outcome {
   }
 };
 template <class Fn>
-std::vector<Outcome> side_by_side(const std::vector<std::size_t>& order, int threads, Fn&& fn) {
-  std::vector<Outcome> out(order.size());
+std::vector<Outcome> side_by_side(std::size_t items, const std::vector<std::size_t>& order, int threads, Fn&& fn) {
+  std::vector<Outcome> out(items);
   parallel_for(order.size(), threads, [&](std::size_t k) {
     Outcome& o = out[order[k]];
     try {
@@ -176,18 +176,22 @@ std::vector<Outcome> side_by_side(const std::vector<std::size_t>& order, int thr
   });
   return out;
 }
-std::vector<std::size_t> largest_first(std::size_t n, const std::function<std::size_t(std::size_t)>& size) {
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), std::size_t(0));
+std::vector<std::size_t> largest_first(std::vector<std::size_t> order, const std::function<std::size_t(std::size_t)>& size) {
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return size(a) > size(b); });
   return order;
 }
 
-// The topology checks of all bodies side by side, the largest first (each is serial; the casting
-// set's fourteen took 25 ms one after another).
-std::vector<Outcome> check_topologies(std::vector<Body>& bodies, std::vector<geometry::BodyCheck>& checks, int threads) {
-  checks.assign(bodies.size(), {});
-  return side_by_side(largest_first(bodies.size(), [&](std::size_t i) { return bodies[i].mesh.triangles.size(); }), threads,
+std::vector<std::size_t> all_of(std::size_t n) {
+  std::vector<std::size_t> v(n);
+  std::iota(v.begin(), v.end(), std::size_t(0));
+  return v;
+}
+
+// The topology checks of the bodies `which` side by side, the largest first (each is serial; the
+// casting set's fourteen took 25 ms one after another).
+std::vector<Outcome> check_topologies(std::vector<Body>& bodies, const std::vector<std::size_t>& which, std::vector<geometry::BodyCheck>& checks,
+                                      int threads) {
+  return side_by_side(bodies.size(), largest_first(which, [&](std::size_t i) { return bodies[i].mesh.triangles.size(); }), threads,
                       [&](std::size_t i, const WarningSink& warn) { checks[i] = geometry::check_topology(bodies[i], warn); });
 }
 }  // namespace
@@ -201,7 +205,7 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
     const auto n = std::filesystem::file_size(inputs[i], ec);
     return ec ? std::size_t(0) : std::size_t(n);
   };
-  const auto outcomes = side_by_side(largest_first(inputs.size(), file_size), resolve_threads(threads), [&](std::size_t i, const WarningSink& warn) {
+  const auto outcomes = side_by_side(inputs.size(), largest_first(all_of(inputs.size()), file_size), resolve_threads(threads), [&](std::size_t i, const WarningSink& warn) {
     for (auto& soup : io::read_model(inputs[i], warn)) {
       Body b;
       b.source = soup.name.empty() ? inputs[i] : inputs[i] + " (solid '" + soup.name + "')";
@@ -222,19 +226,24 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
 }
 
 // Topology and self-intersections of every body, reported as if one body were checked after the
-// other (its warnings, then its first error). After a union, only the bodies it made are checked
-// for self-intersections, near what it changed.
+// other (its warnings, then its first error). After a union, only the bodies it made are checked,
+// their self-intersections near what it changed; the others keep their check from before it.
 std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, const WarningSink& warn,
-                                                 const geometry::UnionReport* unions, int threads) {
-  std::vector<geometry::BodyCheck> checks;
+                                                 const geometry::UnionReport* unions, int threads,
+                                                 const std::vector<geometry::BodyCheck>& before = {}) {
+  std::vector<geometry::BodyCheck> checks(bodies.size());
+  std::vector<std::size_t> which;
+  for (std::size_t i = 0; i < bodies.size(); ++i)
+    if (!unions || unions->input_of[i] < 0) which.push_back(i);
+    else checks[i] = before.at(std::size_t(unions->input_of[i]));
   std::size_t group = 0;  // the union bodies come in the order of their groups
-  const auto topology = check_topologies(bodies, checks, threads);
+  const auto topology = check_topologies(bodies, which, checks, threads);
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     Body& b = bodies[i];
     topology[i].report(warn);
     if (!unions) {
       geometry::check_self_intersections(b, nullptr, threads);
-    } else if (b.source.starts_with("union of")) {
+    } else if (unions->input_of[i] < 0) {
       const auto changed = geometry::changed_triangles(b.mesh, unions->groups[group++].input_triangles);
       geometry::check_self_intersections(b, &changed, threads);
     }
@@ -260,7 +269,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
       r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, reporter.warning, threads);
       // The rounded union is checked like an input (rounding must not have broken it), its
       // self-intersections only near the triangles the union cut.
-      if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions, threads);
+      if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions, threads, r.checks);
       return 0;
     });
   }

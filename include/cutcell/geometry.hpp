@@ -47,6 +47,8 @@ struct UnionReport {
     std::vector<std::array<Vec3, 3>> input_triangles;
   };
   std::vector<Group> groups;  // one per set of bodies that were unioned
+  // Per body after the union: the index of the input body it is (left alone), or -1 for a union.
+  std::vector<std::int64_t> input_of;
 };
 
 // Replaces every set of bodies whose surfaces or volumes meet by their exact union (CGAL,

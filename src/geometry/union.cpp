@@ -318,6 +318,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     if (group.empty()) continue;
     if (group.size() == 1) {
       out.push_back(*group.front());
+      report.input_of.push_back(root);
       continue;
     }
     Meets meets(group.size(), std::vector<std::uint8_t>(group.size()));
@@ -337,7 +338,11 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
       // it would add nothing but that contact, so they are meshed side by side instead, each
       // cell's fractions summed over them.
       std::string ids;
-      for (const Body* b : group) ids += (ids.empty() ? "" : "+") + std::to_string(b->id), out.push_back(*b);
+      for (const Body* b : group) {
+        ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
+        out.push_back(*b);
+        report.input_of.push_back(b - bodies.data());
+      }
       if (warn) warn("bodies " + ids + " touch along an edge or at a vertex without overlapping: meshed as separate bodies");
       continue;
     }
@@ -351,6 +356,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     report.groups.push_back({ids, method, u.mesh.triangles.size(), union_volume, std::move(inputs)});
     if (warn) warn("bodies " + ids + " intersect: meshed as their union (" + method + "), body id " + std::to_string(u.id));
     out.push_back(std::move(u));
+    report.input_of.push_back(-1);
   }
   bodies = std::move(out);
   return report;
