@@ -57,6 +57,7 @@ add_library(cutcell_lib STATIC
   src/io/writers.cpp
   src/geometry/predicates.cpp
   src/geometry/topology.cpp
+  src/geometry/slivers.cpp
   src/mesh/grid.cpp
   src/mesh/zeroed_memory.cpp
   src/mesh/crossings.cpp

@@ -251,6 +251,20 @@ std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, cons
   return checks;
 }
 
+// The union's bodies are checked like inputs, but what breaks them is the rounding of the exact
+// union (the inputs passed), so an error's advice to repair the model would mislead.
+std::vector<geometry::BodyCheck> validate_union(std::vector<Body>& bodies, const WarningSink& warn, const geometry::UnionReport& unions,
+                                                int threads, const std::vector<geometry::BodyCheck>& before) {
+  try {
+    return validate_bodies(bodies, warn, &unions, threads, before);
+  } catch (const Error& e) {
+    fail(e.kind(), std::string(e.what()) +
+                       " -- in the union, not the inputs (each passed these checks): rounding the exact union to doubles left a "
+                       "sliver it could not mend; moving one body by a small amount (1e-6 of its size) avoids the near-degenerate "
+                       "contact, or --no-union meshes the bodies on their own");
+  }
+}
+
 MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, const Reporter& reporter) {
   MeshResult r;
   const int threads = r.threads = resolve_threads(settings.threads);
@@ -269,7 +283,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
       r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, reporter.warning, threads);
       // The rounded union is checked like an input (rounding must not have broken it), its
       // self-intersections only near the triangles the union cut.
-      if (!r.unions.groups.empty()) r.checks = validate_bodies(r.bodies, reporter.warning, &r.unions, threads, r.checks);
+      if (!r.unions.groups.empty()) r.checks = validate_union(r.bodies, reporter.warning, r.unions, threads, r.checks);
       return 0;
     });
   }

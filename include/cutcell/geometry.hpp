@@ -35,10 +35,27 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
 void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr, int threads = 1);
 
+// What mend_rounding_slivers changed.
+struct SliverMends {
+  std::size_t merged = 0;   // vertices merged into a neighbour
+  std::size_t flipped = 0;  // edges flipped
+};
+
+// Rounding an exact union to doubles moves each point by up to half an ulp, so where the union
+// has two intersection points a few ulps apart, or a point a few ulps from an edge (a torus's
+// equator on a cube's face, a sphere's pole on a cube's edge), the rounded triangles there fold
+// over or collapse. Mends them within `tolerance`: edges no longer than it (in each coordinate)
+// collapse into their smaller vertex, triangles that collapse go, as do pairs of opposite
+// triangles on the same corners; a triangle whose corner lies within it of the longest edge has
+// that edge flipped with its neighbour's. Vertices keep their order; facet numbers are not kept.
+// A repair of the union's rounding, never of the inputs: the exact checks decide afterwards.
+SliverMends mend_rounding_slivers(TriangleMesh& mesh, double tolerance);
+
 struct UnionReport {
   struct Group {
     std::string bodies;  // ids joined by '+'
     std::string method;  // corefinement or nef
+    SliverMends mended;  // by the rounding
     std::size_t triangles;
     double exact_volume;  // of the exact (unrounded) union: the midpoint of rigorous interval bounds
                           // (half-width 3e-12 of the volume on the casting set)

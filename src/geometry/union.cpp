@@ -18,6 +18,7 @@
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <stdexcept>
 #include <tuple>
@@ -51,6 +52,15 @@ ExactMesh to_exact(const TriangleMesh& m) {
   return sm;
 }
 
+// Each triangle from its smallest vertex (orientation kept), the triangles sorted, facets numbered
+// in that order.
+void number_canonically(TriangleMesh& m) {
+  for (Tri& t : m.triangles) std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+  std::sort(m.triangles.begin(), m.triangles.end());
+  m.facet.resize(m.triangles.size());
+  std::iota(m.facet.begin(), m.facet.end(), 1u);
+}
+
 // Rounds the exact result to doubles, welding equal points again, in a canonical order: vertices
 // sorted by coordinates, each triangle starting at its smallest vertex, triangles sorted. The
 // corefinement's own order of vertices and faces follows the heap's layout (the same triangles
@@ -82,13 +92,25 @@ TriangleMesh to_rounded(const ExactMesh& sm, int threads) {
     int k = 0;
     for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = index[v.idx()];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;  // collapsed by rounding
-    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // orientation kept
     m.triangles.push_back(t);
   }
-  std::sort(m.triangles.begin(), m.triangles.end());
-  m.facet.resize(m.triangles.size());
-  std::iota(m.facet.begin(), m.facet.end(), 1u);
+  number_canonically(m);
   return m;
+}
+
+// The ulps of the largest coordinate within which mend_rounding_slivers() mends: rounding moves a
+// point by at most half of one, a sliver folds when its exact height is below about one, and no
+// shape a casting's engineer draws is within 2e-15 of its size of degenerate.
+constexpr int kSliverUlps = 8;
+
+// Mends the slivers rounding made (see mend_rounding_slivers) and numbers the result again.
+SliverMends mend_slivers(TriangleMesh& m) {
+  double largest = 0;
+  for (const auto& v : m.vertices) largest = std::max({largest, std::abs(v[0]), std::abs(v[1]), std::abs(v[2])});
+  const double ulp = std::nextafter(largest, INFINITY) - largest;
+  const SliverMends mends = mend_rounding_slivers(m, kSliverUlps * ulp);
+  if (mends.merged || mends.flipped) number_canonically(m);
+  return mends;
 }
 
 ExactMesh union_by_nef(const std::vector<const Body*>& group) {
@@ -269,6 +291,12 @@ Bounds bounds_of(const TriangleMesh& m) {
   return b;
 }
 
+std::string mends_text(const SliverMends& m) {
+  if (!m.merged && !m.flipped) return "";
+  return "; rounding it to doubles left slivers within " + std::to_string(kSliverUlps) + " ulps of degenerate, mended by merging " +
+         std::to_string(m.merged) + " vertices and flipping " + std::to_string(m.flipped) + " edges";
+}
+
 std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
@@ -332,6 +360,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
     run_beside(threads, [&] { exact = union_group(group, meets, method); }, [&] { inputs = sorted_input_triangles(group); });
     TriangleMesh rounded = to_rounded(exact, threads);  // first: see to_rounded()
+    const SliverMends mended = mend_slivers(rounded);
     const double union_volume = interval_volume(exact);
     if (std::abs(union_volume - sum) <= 1e-12 * sum && !edges_used_twice(rounded)) {
       // The bodies only touch, along an edge or at a vertex, so their union is not a manifold;
@@ -353,8 +382,8 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     for (const Body* b : group) u.source += " " + b->source, ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
     u.mesh = std::move(rounded);
     if (u.mesh.triangles.empty()) fail(ErrorKind::Geometry, u.source + ": the union is empty");
-    report.groups.push_back({ids, method, u.mesh.triangles.size(), union_volume, std::move(inputs)});
-    if (warn) warn("bodies " + ids + " intersect: meshed as their union (" + method + "), body id " + std::to_string(u.id));
+    report.groups.push_back({ids, method, mended, u.mesh.triangles.size(), union_volume, std::move(inputs)});
+    if (warn) warn("bodies " + ids + " intersect: meshed as their union (" + method + "), body id " + std::to_string(u.id) + mends_text(mended));
     out.push_back(std::move(u));
     report.input_of.push_back(-1);
   }

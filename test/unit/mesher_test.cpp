@@ -225,6 +225,76 @@ TEST(Union, TheUnionDoesNotDependOnTheHeapsHistory) {
   }
 }
 
+// Rounding moves points by half an ulp; a torus whose equator lies in a cube's face, or a sphere
+// whose pole is on a cube's edge, gives the exact union intersection points one ulp apart, and the
+// rounded triangles between them fold over (these failed as "the surface intersects itself").
+TEST(Union, RoundingSliversOfNearDegenerateContactsAreMended) {
+  for (const auto* second : {"torus_24.stl", "sphere_32.stl"}) {
+    const std::string dir = std::string(CUTCELL_SOURCE_DIR) + "/reference_models/";
+    const auto r = mesh_bodies(read_bodies({dir + "cube.stl", dir + second}, silent()), cells_grid(20000), silent());
+    ASSERT_EQ(r.unions.groups.size(), 1u) << second;
+    const auto& g = r.unions.groups[0];
+    EXPECT_GT(g.mended.merged, 0u) << second;
+    EXPECT_NEAR(r.mesh_volume, g.exact_volume, 1e-12 * g.exact_volume) << second;
+    expect_consistent(r);
+  }
+}
+
+// The octahedron's top vertex split in two 1e-10 apart, joined by an edge with a sliver each side.
+TEST(Slivers, AShortEdgeCollapses) {
+  const TriangleMesh o = octahedron({0, 0, 0}, 1);
+  TriangleMesh m = o;
+  m.vertices.push_back(o.vertices[4] + Vec3{1e-10, 0, 0});
+  m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 6}, {3, 0, 6}, {4, 1, 6}, {0, 4, 6}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  TriangleMesh kept = m;
+  EXPECT_EQ(geometry::mend_rounding_slivers(kept, 1e-11).merged, 0u) << "longer than the tolerance";
+  EXPECT_EQ(kept.triangles, m.triangles);
+  const auto mends = geometry::mend_rounding_slivers(m, 1e-9);
+  EXPECT_EQ(mends.merged, 1u);
+  EXPECT_EQ(mends.flipped, 0u);
+  EXPECT_EQ(m.vertices, o.vertices);
+  auto sorted = [](std::vector<Tri> ts) {
+    for (auto& t : ts) std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    std::sort(ts.begin(), ts.end());
+    return ts;
+  };
+  EXPECT_EQ(sorted(m.triangles), sorted(o.triangles));
+}
+
+// Merging two vertices can leave two triangles on the same corners in opposite turns (a fin of
+// no volume): both go. Beside a tetrahedron, a flat one whose corners u and v are 3e-16 apart:
+// merging them collapses its faces through uv and folds the other two into a fin.
+TEST(Slivers, AFinOfTwoOppositeTrianglesGoes) {
+  const TriangleMesh t = tetrahedron({0, 0, 0}, {2, 0, 0}, {1, 2, 0}, {1, 1, 2});
+  TriangleMesh m = merged(t, tetrahedron({5, 0, 0}, {6, 0, 0}, {5.5, 1, 0}, {5.5, 1, 3e-16}));
+  const auto mends = geometry::mend_rounding_slivers(m, 1e-15);
+  EXPECT_EQ(mends.merged, 1u);
+  EXPECT_EQ(m.vertices, t.vertices);
+  EXPECT_EQ(m.triangles, t.triangles);
+}
+
+// A tetrahedron's face abe split at c on edge ab, the T-junction closed by the flat triangle abc
+// (what rounding leaves when c was a few ulps from ab): the flat triangle's longest edge ab is
+// flipped with the base across it. With c exactly on ab, a few ulps outside or inside.
+TEST(Slivers, AFlatTriangleLosesItsLongestEdge) {
+  for (const double off : {0.0, -3e-16, 3e-16}) {
+    TriangleMesh m;
+    m.vertices = {{0, 0, 0}, {2, 0, 0}, {1, 2, 0}, {1, 1, 2}, {1, off, 0}};
+    m.triangles = {{0, 2, 1}, {1, 2, 3}, {2, 0, 3}, {0, 4, 3}, {4, 1, 3}, {0, 1, 4}};
+    TriangleMesh kept = m;
+    EXPECT_EQ(geometry::mend_rounding_slivers(kept, 1e-16).flipped, off == 0 ? 1u : 0u) << off;
+    const auto mends = geometry::mend_rounding_slivers(m, 1e-15);
+    EXPECT_EQ(mends.flipped, 1u) << off;
+    EXPECT_EQ(mends.merged, 0u) << off;
+    EXPECT_EQ(m.triangles.size(), 6u);
+    Body b = make_body(m);
+    geometry::BodyCheck check;
+    EXPECT_NO_THROW(check = geometry::check_topology(b, silent().warning)) << off;
+    EXPECT_NEAR(check.volume, 4.0 / 3, 1e-14) << off;
+    EXPECT_TRUE(geometry::self_intersections(b.mesh, nullptr, 1).empty()) << off;
+  }
+}
+
 TEST(Union, NoUnionMeshesEachBodyOnItsOwn) {
   std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({0.5, 0.25, 0.125}, {2.1, 1.5, 0.75}), 2, "b")};
   MeshSettings s;
