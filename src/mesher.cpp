@@ -259,9 +259,9 @@ std::vector<geometry::BodyCheck> validate_union(std::vector<Body>& bodies, const
     return validate_bodies(bodies, warn, &unions, threads, before);
   } catch (const Error& e) {
     fail(e.kind(), std::string(e.what()) +
-                       " -- in the union, not the inputs (each passed these checks): rounding the exact union to doubles left a "
-                       "sliver it could not mend; moving one body by a small amount (1e-6 of its size) avoids the near-degenerate "
-                       "contact, or --no-union meshes the bodies on their own");
+                       " -- this is the union's fault, not the inputs' (each passed these checks): the union or its rounding to "
+                       "doubles left a defect that could not be mended where the bodies meet almost degenerately; moving one body by a "
+                       "small amount (1e-6 of its size) avoids that, or --no-union meshes the bodies on their own");
   }
 }
 

@@ -18,6 +18,7 @@
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -113,12 +114,24 @@ SliverMends mend_slivers(TriangleMesh& m) {
   return mends;
 }
 
-ExactMesh union_by_nef(const std::vector<const Body*>& group) {
+// Whether two vertices of the mesh are at the same point.
+bool has_pinched_vertex(const ExactMesh& sm) {
+  std::vector<EK::Point_3> points;
+  points.reserve(sm.number_of_vertices());
+  for (auto v : sm.vertices()) points.push_back(sm.point(v));
+  std::sort(points.begin(), points.end());
+  return std::adjacent_find(points.begin(), points.end()) != points.end();
+}
+
+ExactMesh union_by_nef(const std::vector<const Body*>& group, bool& manifold) {
   Nef result;
   for (const Body* b : group) {
     ExactMesh sm = to_exact(b->mesh);
     result += Nef(sm);
   }
+  // Not a 2-manifold where bodies touch along an edge or at a point outside the others' volumes:
+  // its mesh then has holes at the contact (four faces on an edge).
+  manifold = result.is_simple();
   ExactMesh out;
   CGAL::convert_nef_polyhedron_to_polygon_mesh(result, out, /*triangulate_all_faces=*/true);
   return out;
@@ -159,7 +172,7 @@ ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std:
 // about the size of both inputs whether or not they meet, so the large ones should take part in as
 // few as possible. Two parts none of whose bodies meet are joined without one. Ties go to the
 // earlier part, so the order is fixed by the input.
-ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets, std::string& method) {
+ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets, std::string& method, bool& manifold) {
   try {
     struct Part {
       std::size_t triangles, order;
@@ -195,6 +208,10 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
       u.members.insert(u.members.end(), b.members.begin(), b.members.end());
       if (meet) {
         if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, u.mesh)) throw std::runtime_error("non-manifold result");
+        // Operands that touch at a vertex give a union pinched there, which the mesh holds as two
+        // vertices at one point: not a valid operand of the next corefinement (it made a union
+        // with holes of a cube stack and an octahedron touching one cube at a corner).
+        if (!parts.empty() && has_pinched_vertex(u.mesh)) throw std::runtime_error("pinched result");
       } else {
         u.mesh = std::move(a.mesh);
         u.mesh += b.mesh;
@@ -207,7 +224,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
   } catch (const std::exception&) {
     // Contacts along edges or vertices give non-manifold results that corefinement refuses.
     method = "nef";
-    return union_by_nef(group);
+    return union_by_nef(group, manifold);
   }
 }
 
@@ -291,6 +308,12 @@ Bounds bounds_of(const TriangleMesh& m) {
   return b;
 }
 
+std::string ids_of(const std::vector<const Body*>& group) {
+  std::string ids;
+  for (const Body* b : group) ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
+  return ids;
+}
+
 std::string mends_text(const SliverMends& m) {
   if (!m.merged && !m.flipped) return "";
   return "; rounding it to doubles left slivers within " + std::to_string(kSliverUlps) + " ulps of degenerate, mended by merging " +
@@ -332,60 +355,114 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     meet[k] = PMP::do_intersect(meshes[pairs[k].first], meshes[pairs[k].second], CGAL::parameters::do_overlap_test_of_bounded_sides(true),
                                 CGAL::parameters::do_overlap_test_of_bounded_sides(true));
   });
-  std::vector<std::uint32_t> parent(bodies.size());
-  std::iota(parent.begin(), parent.end(), 0u);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> meeting;  // sorted, as `pairs` is
   for (std::size_t k = 0; k < pairs.size(); ++k)
-    if (meet[k]) parent[find_root(parent, pairs[k].first)] = find_root(parent, pairs[k].second);
-  std::vector<Body> out;
-  std::vector<std::size_t> place(bodies.size());  // a body's index in its group
-  for (std::uint32_t root = 0; root < bodies.size(); ++root) {
+    if (meet[k]) meeting.push_back(pairs[k]);
+  const auto meets_among = [&](const std::vector<std::uint32_t>& members) {
+    Meets meets(members.size(), std::vector<std::uint8_t>(members.size()));
+    for (std::size_t i = 0; i < members.size(); ++i)
+      for (std::size_t j = i + 1; j < members.size(); ++j)
+        meets[i][j] = meets[j][i] = std::binary_search(meeting.begin(), meeting.end(), std::pair(std::min(members[i], members[j]), std::max(members[i], members[j])));
+    return meets;
+  };
+  const auto group_of = [&](const std::vector<std::uint32_t>& members) {
     std::vector<const Body*> group;
-    double sum = 0;  // of the volumes
-    for (std::uint32_t i = 0; i < bodies.size(); ++i)
-      if (find_root(parent, i) == root) place[i] = group.size(), group.push_back(&bodies[i]), sum += std::abs(volumes[i]);
-    if (group.empty()) continue;
-    if (group.size() == 1) {
-      out.push_back(*group.front());
-      report.input_of.push_back(root);
-      continue;
-    }
-    Meets meets(group.size(), std::vector<std::uint8_t>(group.size()));
-    for (std::size_t k = 0; k < pairs.size(); ++k)
-      if (meet[k] && find_root(parent, pairs[k].first) == root) {
-        const std::size_t i = place[pairs[k].first], j = place[pairs[k].second];
-        meets[i][j] = meets[j][i] = 1;
+    for (const auto i : members) group.push_back(&bodies[i]);
+    return group;
+  };
+  // Whether the two bodies only touch (along an edge or at a point: their union adds no volume and
+  // is not a manifold there).
+  const auto only_touch = [&](const TriangleMesh& rounded, double union_volume, double sum) {
+    return std::abs(union_volume - sum) <= 1e-12 * sum && !edges_used_twice(rounded);
+  };
+  // The members' groups once the pairs that only touch are not counted as meeting, each sorted,
+  // in the order of their first members.
+  const auto without_touching_pairs = [&](const std::vector<std::uint32_t>& members) {
+    std::vector<std::uint32_t> parent(members.size());
+    std::iota(parent.begin(), parent.end(), 0u);
+    const Meets meets = meets_among(members);
+    for (std::uint32_t i = 0; i < members.size(); ++i)
+      for (std::uint32_t j = i + 1; j < members.size(); ++j) {
+        if (!meets[i][j]) continue;
+        const auto pair = group_of({members[i], members[j]});
+        std::string method;
+        bool manifold = true;
+        const ExactMesh exact = union_group(pair, {{0, 1}, {1, 0}}, method, manifold);
+        if (!only_touch(to_rounded(exact, threads), interval_volume(exact), std::abs(volumes[members[i]]) + std::abs(volumes[members[j]])))
+          parent[find_root(parent, i)] = find_root(parent, j);
       }
+    std::vector<std::vector<std::uint32_t>> parts;
+    std::vector<std::size_t> part_of(members.size(), SIZE_MAX);
+    for (std::uint32_t i = 0; i < members.size(); ++i) {
+      const std::uint32_t r = find_root(parent, i);
+      if (part_of[r] == SIZE_MAX) part_of[r] = parts.size(), parts.emplace_back();
+      parts[part_of[r]].push_back(members[i]);
+    }
+    return parts;
+  };
+  std::vector<Body> out;
+  // Puts the union of `members` (bodies that meet, directly or through others, in input order)
+  // into `out`. A union that is not a manifold because some of them only touch is tried once more
+  // as the groups that are left when those pairs are not counted as meeting (a plate touching a
+  // block along an edge while a boss overlaps the block: the plate is meshed beside the union).
+  std::function<void(const std::vector<std::uint32_t>&, bool)> unite = [&](const std::vector<std::uint32_t>& members, bool may_split) {
+    if (members.size() == 1) {
+      out.push_back(bodies[members.front()]);
+      report.input_of.push_back(members.front());
+      return;
+    }
+    const std::vector<const Body*> group = group_of(members);
+    double sum = 0;  // of the volumes
+    for (const auto i : members) sum += std::abs(volumes[i]);
     std::string method;
+    bool manifold = true;
     ExactMesh exact;
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
-    run_beside(threads, [&] { exact = union_group(group, meets, method); }, [&] { inputs = sorted_input_triangles(group); });
+    run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
     TriangleMesh rounded = to_rounded(exact, threads);  // first: see to_rounded()
     const SliverMends mended = mend_slivers(rounded);
     const double union_volume = interval_volume(exact);
-    if (std::abs(union_volume - sum) <= 1e-12 * sum && !edges_used_twice(rounded)) {
-      // The bodies only touch, along an edge or at a vertex, so their union is not a manifold;
-      // it would add nothing but that contact, so they are meshed side by side instead, each
-      // cell's fractions summed over them.
-      std::string ids;
-      for (const Body* b : group) {
-        ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
-        out.push_back(*b);
-        report.input_of.push_back(b - bodies.data());
+    if (only_touch(rounded, union_volume, sum)) {
+      // Their union would add nothing but the contact, so they are meshed side by side instead,
+      // each cell's fractions summed over them.
+      for (const auto i : members) {
+        out.push_back(bodies[i]);
+        report.input_of.push_back(i);
       }
-      if (warn) warn("bodies " + ids + " touch along an edge or at a vertex without overlapping: meshed as separate bodies");
-      continue;
+      if (warn) warn("bodies " + ids_of(group) + " touch along an edge or at a vertex without overlapping: meshed as separate bodies");
+      return;
+    }
+    if (!manifold) {
+      if (may_split)
+        if (const auto parts = without_touching_pairs(members); parts.size() > 1) {
+          if (warn) warn("the union of bodies " + ids_of(group) + " is not a manifold where some of them only touch: meshed as " + std::to_string(parts.size()) + " groups side by side");
+          for (const auto& part : parts) unite(part, false);
+          return;
+        }
+      fail(ErrorKind::Geometry, "bodies " + ids_of(group) + " (" + group.front()->source + ", ...): their union is not a manifold: bodies that "
+                                "touch along an edge or at a point do so outside the others' volumes; move a body off the contact (1e-6 "
+                                "of its size is enough) or mesh with --no-union");
     }
     Body u;
     u.id = group.front()->id;
     u.source = "union of";
-    std::string ids;
-    for (const Body* b : group) u.source += " " + b->source, ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
+    const std::string ids = ids_of(group);
+    for (const Body* b : group) u.source += " " + b->source;
     u.mesh = std::move(rounded);
     if (u.mesh.triangles.empty()) fail(ErrorKind::Geometry, u.source + ": the union is empty");
     report.groups.push_back({ids, method, mended, u.mesh.triangles.size(), union_volume, std::move(inputs)});
     if (warn) warn("bodies " + ids + " intersect: meshed as their union (" + method + "), body id " + std::to_string(u.id) + mends_text(mended));
     out.push_back(std::move(u));
     report.input_of.push_back(-1);
+  };
+  std::vector<std::uint32_t> parent(bodies.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (const auto& [i, j] : meeting) parent[find_root(parent, i)] = find_root(parent, j);
+  for (std::uint32_t root = 0; root < bodies.size(); ++root) {
+    std::vector<std::uint32_t> members;
+    for (std::uint32_t i = 0; i < bodies.size(); ++i)
+      if (find_root(parent, i) == root) members.push_back(i);
+    if (!members.empty()) unite(members, true);
   }
   bodies = std::move(out);
   return report;

@@ -240,6 +240,50 @@ TEST(Union, RoundingSliversOfNearDegenerateContactsAreMended) {
   }
 }
 
+// The octahedron overlaps the stack's lower cube and touches the middle one at a corner only; the
+// union of those two, taken first, is pinched at that corner and was a broken operand for the
+// next corefinement (a union with holes). Such a group is unioned by Nef polyhedra instead.
+TEST(Union, APinchedPartialUnionFallsBackToNef) {
+  const std::string dir = std::string(CUTCELL_SOURCE_DIR) + "/reference_models/";
+  const auto r = mesh_bodies(read_bodies({dir + "cube_stack.stl", dir + "octahedron.stl"}, silent()), cells_grid(20000), silent());
+  ASSERT_EQ(r.unions.groups.size(), 1u);
+  EXPECT_EQ(r.unions.groups[0].method, "nef");
+  const double exact = 17.0 / 8 + 4.0 / 3 - 1.0 / 6;  // the stack, the octahedron, their overlap
+  EXPECT_NEAR(r.mesh_volume, exact, 1e-12 * exact);
+  expect_consistent(r);
+}
+
+// A and B touch along an edge, C overlaps A only: the union of all three is not a manifold at
+// the edge, but that of A and C is, and B is meshed beside it.
+TEST(Union, ABodyThatOnlyTouchesTheUnionIsMeshedBesideIt) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({1, 1, 0}, {2, 2, 1}), 2, "b"),
+                           make_body(box({0.2, 0.2, 0.5}, {0.6, 0.6, 1.5}), 3, "c")};
+  std::vector<std::string> warnings;
+  Reporter r{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
+  const auto m = mesh_bodies(bodies, cells_grid(20000), r);
+  ASSERT_EQ(m.bodies.size(), 2u);
+  EXPECT_EQ(m.bodies[0].id, 1);
+  EXPECT_EQ(m.bodies[1].id, 2);
+  ASSERT_EQ(m.unions.groups.size(), 1u);
+  EXPECT_EQ(m.unions.groups[0].bodies, "1+3");
+  EXPECT_NEAR(m.mesh_volume, 2.08, 1e-12);
+  EXPECT_TRUE(std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) { return w.find("not a manifold") != std::string::npos; }));
+  expect_consistent(m);
+}
+
+// C overlaps both, covering only part of their contact edge: no grouping makes a manifold.
+TEST(Union, AUnionThatIsNotAManifoldIsAnError) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({1, 1, 0}, {2, 2, 1}), 2, "b"),
+                           make_body(box({0.5, 0.5, 0.2}, {1.5, 1.5, 0.4}), 3, "c")};
+  try {
+    mesh_bodies(bodies, cells_grid(20000), silent());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Geometry);
+    EXPECT_NE(std::string(e.what()).find("bodies 1+2+3 (a, ...): their union is not a manifold"), std::string::npos) << e.what();
+  }
+}
+
 // The octahedron's top vertex split in two 1e-10 apart, joined by an edge with a sliver each side.
 TEST(Slivers, AShortEdgeCollapses) {
   const TriangleMesh o = octahedron({0, 0, 0}, 1);
