@@ -21,6 +21,7 @@
 #include <functional>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <tuple>
 
@@ -123,19 +124,26 @@ bool has_pinched_vertex(const ExactMesh& sm) {
   return std::adjacent_find(points.begin(), points.end()) != points.end();
 }
 
-ExactMesh union_by_nef(const std::vector<const Body*>& group, bool& manifold) {
+Nef nef_of(const Body& b) {
+  ExactMesh sm = to_exact(b.mesh);
+  return Nef(sm);
+}
+
+// The union by Nef polyhedra; none when it is not a 2-manifold (bodies touching along an edge or
+// at a point outside the others' volumes): CGAL's conversion of such a one to a mesh gives holes
+// at the contact, or crashes.
+std::optional<ExactMesh> union_by_nef(const std::vector<const Body*>& group) {
   Nef result;
-  for (const Body* b : group) {
-    ExactMesh sm = to_exact(b->mesh);
-    result += Nef(sm);
-  }
-  // Not a 2-manifold where bodies touch along an edge or at a point outside the others' volumes:
-  // its mesh then has holes at the contact (four faces on an edge).
-  manifold = result.is_simple();
+  for (const Body* b : group) result += nef_of(*b);
+  if (!result.is_simple()) return std::nullopt;
   ExactMesh out;
   CGAL::convert_nef_polyhedron_to_polygon_mesh(result, out, /*triangulate_all_faces=*/true);
   return out;
 }
+
+// Whether two bodies only touch (their regularised intersection, the closure of the common
+// interior, is empty: they share at most faces, edges or points).
+bool only_touch(const Body& a, const Body& b) { return (nef_of(a) * nef_of(b)).regularization().is_empty(); }
 
 // Which bodies of a group meet (touch, cross or hold one another), by their index in the group.
 using Meets = std::vector<std::vector<std::uint8_t>>;
@@ -224,7 +232,9 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
   } catch (const std::exception&) {
     // Contacts along edges or vertices give non-manifold results that corefinement refuses.
     method = "nef";
-    return union_by_nef(group, manifold);
+    auto nef = union_by_nef(group);
+    manifold = nef.has_value();
+    return nef ? std::move(*nef) : ExactMesh();
   }
 }
 
@@ -308,6 +318,12 @@ Bounds bounds_of(const TriangleMesh& m) {
   return b;
 }
 
+std::vector<std::vector<std::uint32_t>> singletons(const std::vector<std::uint32_t>& members) {
+  std::vector<std::vector<std::uint32_t>> out;
+  for (const auto i : members) out.push_back({i});
+  return out;
+}
+
 std::string ids_of(const std::vector<const Body*>& group) {
   std::string ids;
   for (const Body* b : group) ids += (ids.empty() ? "" : "+") + std::to_string(b->id);
@@ -370,9 +386,9 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     for (const auto i : members) group.push_back(&bodies[i]);
     return group;
   };
-  // Whether the two bodies only touch (along an edge or at a point: their union adds no volume and
+  // Whether the union adds nothing to the volumes but a contact along an edge or at a point (and
   // is not a manifold there).
-  const auto only_touch = [&](const TriangleMesh& rounded, double union_volume, double sum) {
+  const auto adds_only_contact = [&](const TriangleMesh& rounded, double union_volume, double sum) {
     return std::abs(union_volume - sum) <= 1e-12 * sum && !edges_used_twice(rounded);
   };
   // The members' groups once the pairs that only touch are not counted as meeting, each sorted,
@@ -384,12 +400,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     for (std::uint32_t i = 0; i < members.size(); ++i)
       for (std::uint32_t j = i + 1; j < members.size(); ++j) {
         if (!meets[i][j]) continue;
-        const auto pair = group_of({members[i], members[j]});
-        std::string method;
-        bool manifold = true;
-        const ExactMesh exact = union_group(pair, {{0, 1}, {1, 0}}, method, manifold);
-        if (!only_touch(to_rounded(exact, threads), interval_volume(exact), std::abs(volumes[members[i]]) + std::abs(volumes[members[j]])))
-          parent[find_root(parent, i)] = find_root(parent, j);
+        if (!only_touch(bodies[members[i]], bodies[members[j]])) parent[find_root(parent, i)] = find_root(parent, j);
       }
     std::vector<std::vector<std::uint32_t>> parts;
     std::vector<std::size_t> part_of(members.size(), SIZE_MAX);
@@ -419,30 +430,29 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     ExactMesh exact;
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
     run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
+    const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
+      if (warn) {
+        if (parts.size() == members.size())
+          warn("bodies " + ids_of(group) + " touch along an edge or at a vertex without overlapping: meshed as separate bodies");
+        else
+          warn("the union of bodies " + ids_of(group) + " is not a manifold where some of them only touch: meshed as " +
+               std::to_string(parts.size()) + " groups side by side");
+      }
+      for (const auto& part : parts) unite(part, false);
+    };
+    if (!manifold) {
+      if (may_split)
+        if (const auto parts = without_touching_pairs(members); parts.size() > 1) return side_by_side(parts);
+      fail(ErrorKind::Geometry, "bodies " + ids_of(group) + " (" + group.front()->source + ", ...): their union is not a manifold: it touches "
+                                "itself along an edge or at a point outside the bodies' common volume (bodies that only touch there, or a "
+                                "body pinched there); move a body off the contact (1e-6 of its size is enough) or mesh with --no-union");
+    }
     TriangleMesh rounded = to_rounded(exact, threads);  // first: see to_rounded()
     const SliverMends mended = mend_slivers(rounded);
     const double union_volume = interval_volume(exact);
-    if (only_touch(rounded, union_volume, sum)) {
-      // Their union would add nothing but the contact, so they are meshed side by side instead,
-      // each cell's fractions summed over them.
-      for (const auto i : members) {
-        out.push_back(bodies[i]);
-        report.input_of.push_back(i);
-      }
-      if (warn) warn("bodies " + ids_of(group) + " touch along an edge or at a vertex without overlapping: meshed as separate bodies");
-      return;
-    }
-    if (!manifold) {
-      if (may_split)
-        if (const auto parts = without_touching_pairs(members); parts.size() > 1) {
-          if (warn) warn("the union of bodies " + ids_of(group) + " is not a manifold where some of them only touch: meshed as " + std::to_string(parts.size()) + " groups side by side");
-          for (const auto& part : parts) unite(part, false);
-          return;
-        }
-      fail(ErrorKind::Geometry, "bodies " + ids_of(group) + " (" + group.front()->source + ", ...): their union is not a manifold: bodies that "
-                                "touch along an edge or at a point do so outside the others' volumes; move a body off the contact (1e-6 "
-                                "of its size is enough) or mesh with --no-union");
-    }
+    // Their union would add nothing but the contact: meshed side by side, each cell's fractions
+    // summed over them.
+    if (adds_only_contact(rounded, union_volume, sum)) return side_by_side(singletons(members));
     Body u;
     u.id = group.front()->id;
     u.source = "union of";
