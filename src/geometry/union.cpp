@@ -22,6 +22,7 @@
 #include <cmath>
 #include <numeric>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <tuple>
 
@@ -195,36 +196,42 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
       parts.push_back({triangles, parts.size(), std::move(members), std::move(mesh)});
     }
     std::size_t next_order = parts.size();
-    auto smallest = [&] {
-      const auto it = std::min_element(parts.begin(), parts.end(), [](const Part& a, const Part& b) {
-        return std::tie(a.triangles, a.order) < std::tie(b.triangles, b.order);
-      });
-      Part p = std::move(*it);
-      parts.erase(it);
-      return p;
-    };
     auto any_meet = [&](const Part& a, const Part& b) {
       for (const std::size_t i : a.members)
         for (const std::size_t j : b.members)
           if (meets[i][j]) return true;
       return false;
     };
+    // Operands that touch at a vertex give a union pinched there, which the mesh holds as two
+    // vertices at one point: no valid operand of a further corefinement (a cube stack and an
+    // octahedron touching one cube at a corner gave a union with holes, or a crash). Such a pair
+    // waits: the pinch may lie inside another part, or be left for the last union, which may be
+    // pinched (a pinched body is meshed).
+    std::set<std::pair<std::size_t, std::size_t>> pinching;  // by Part::order
     while (parts.size() > 1) {
-      Part a = smallest(), b = smallest();
-      const bool meet = any_meet(a, b);
-      Part u{0, next_order++, std::move(a.members), {}};
+      std::sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) { return std::tie(a.triangles, a.order) < std::tie(b.triangles, b.order); });
+      std::size_t i = 0, j = 1;  // the two smallest, or the first pair in size order that is not waiting
+      while (i + 1 < parts.size() && pinching.count({parts[i].order, parts[j].order}))
+        if (++j == parts.size()) ++i, j = i + 1;
+      if (i + 1 == parts.size()) throw std::runtime_error("pinched results");
+      Part& a = parts[i];
+      Part& b = parts[j];
+      Part u{0, next_order, a.members, {}};
       u.members.insert(u.members.end(), b.members.begin(), b.members.end());
-      if (meet) {
+      if (any_meet(a, b)) {
         if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, u.mesh)) throw std::runtime_error("non-manifold result");
-        // Operands that touch at a vertex give a union pinched there, which the mesh holds as two
-        // vertices at one point: not a valid operand of the next corefinement (it made a union
-        // with holes of a cube stack and an octahedron touching one cube at a corner).
-        if (!parts.empty() && has_pinched_vertex(u.mesh)) throw std::runtime_error("pinched result");
+        if (parts.size() > 2 && has_pinched_vertex(u.mesh)) {
+          pinching.insert({a.order, b.order});  // a and b stay (corefined, which changes no shape)
+          continue;
+        }
       } else {
         u.mesh = std::move(a.mesh);
         u.mesh += b.mesh;
       }
+      ++next_order;
       u.triangles = u.mesh.number_of_faces();
+      parts.erase(parts.begin() + std::ptrdiff_t(j));
+      parts.erase(parts.begin() + std::ptrdiff_t(i));
       parts.push_back(std::move(u));
     }
     method = "corefinement";

@@ -241,13 +241,13 @@ TEST(Union, RoundingSliversOfNearDegenerateContactsAreMended) {
 }
 
 // The octahedron overlaps the stack's lower cube and touches the middle one at a corner only; the
-// union of those two, taken first, is pinched at that corner and was a broken operand for the
-// next corefinement (a union with holes). Such a group is unioned by Nef polyhedra instead.
-TEST(Union, APinchedPartialUnionFallsBackToNef) {
+// union of those two, the smallest pair, is pinched at that corner and was a broken operand for
+// the next corefinement (a union with holes). That pair waits until the pinch is inside the rest.
+TEST(Union, APinchedPartialUnionWaits) {
   const std::string dir = std::string(CUTCELL_SOURCE_DIR) + "/reference_models/";
   const auto r = mesh_bodies(read_bodies({dir + "cube_stack.stl", dir + "octahedron.stl"}, silent()), cells_grid(20000), silent());
   ASSERT_EQ(r.unions.groups.size(), 1u);
-  EXPECT_EQ(r.unions.groups[0].method, "nef");
+  EXPECT_EQ(r.unions.groups[0].method, "corefinement");
   const double exact = 17.0 / 8 + 4.0 / 3 - 1.0 / 6;  // the stack, the octahedron, their overlap
   EXPECT_NEAR(r.mesh_volume, exact, 1e-12 * exact);
   expect_consistent(r);
