@@ -39,6 +39,7 @@ void check_self_intersections(const Body& body, const std::vector<std::uint8_t>*
 struct SliverMends {
   std::size_t merged = 0;   // vertices merged into a neighbour
   std::size_t flipped = 0;  // edges flipped
+  std::size_t removed = 0;  // exactly collinear triangles left by these, repaired by CGAL (in the union step)
 };
 
 // Rounding an exact union to doubles moves each point by up to half an ulp, so where the union

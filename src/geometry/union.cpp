@@ -13,6 +13,7 @@
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/intersection.h>
 #include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
@@ -64,6 +65,28 @@ void number_canonically(TriangleMesh& m) {
   std::iota(m.facet.begin(), m.facet.end(), 1u);
 }
 
+// The mesh of `sm`'s faces on `points` (one a vertex of sm), equal points welded into one vertex,
+// numbered canonically; faces that weld collapses are dropped.
+template <class Mesh>
+TriangleMesh welded(const std::vector<Vec3>& points, const Mesh& sm) {
+  TriangleMesh m;
+  m.vertices = points;
+  std::sort(m.vertices.begin(), m.vertices.end());
+  m.vertices.erase(std::unique(m.vertices.begin(), m.vertices.end()), m.vertices.end());
+  std::vector<std::uint32_t> index(points.size());
+  for (std::size_t v = 0; v < points.size(); ++v)
+    index[v] = std::uint32_t(std::lower_bound(m.vertices.begin(), m.vertices.end(), points[v]) - m.vertices.begin());
+  for (auto f : sm.faces()) {
+    Tri t{};
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = index[v.idx()];
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+    m.triangles.push_back(t);
+  }
+  number_canonically(m);
+  return m;
+}
+
 // Rounds the exact result to doubles, welding equal points again, in a canonical order: vertices
 // sorted by coordinates, each triangle starting at its smallest vertex, triangles sorted. The
 // corefinement's own order of vertices and faces follows the heap's layout (the same triangles
@@ -83,22 +106,7 @@ TriangleMesh to_rounded(const ExactMesh& sm, int threads) {
       rounded[i] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
     }
   });
-  TriangleMesh m;
-  m.vertices = rounded;  // nearest_double gives no -0, so equal points compare equal
-  std::sort(m.vertices.begin(), m.vertices.end());
-  m.vertices.erase(std::unique(m.vertices.begin(), m.vertices.end()), m.vertices.end());
-  std::vector<std::uint32_t> index(rounded.size());
-  for (std::size_t v = 0; v < rounded.size(); ++v)
-    index[v] = std::uint32_t(std::lower_bound(m.vertices.begin(), m.vertices.end(), rounded[v]) - m.vertices.begin());
-  for (auto f : sm.faces()) {
-    Tri t{};
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = index[v.idx()];
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;  // collapsed by rounding
-    m.triangles.push_back(t);
-  }
-  number_canonically(m);
-  return m;
+  return welded(rounded, sm);  // nearest_double gives no -0, so equal points compare equal
 }
 
 // The ulps of the largest coordinate within which mend_rounding_slivers() mends: rounding moves a
@@ -106,13 +114,37 @@ TriangleMesh to_rounded(const ExactMesh& sm, int threads) {
 // shape a casting's engineer draws is within 2e-15 of its size of degenerate.
 constexpr int kSliverUlps = 8;
 
+
+std::size_t collinear_triangles(const TriangleMesh& m) {
+  return std::size_t(std::count_if(m.triangles.begin(), m.triangles.end(), [&](const Tri& t) {
+    const auto p = [&](int k) { return detail::Kernel::Point_3(m.vertices[t[k]][0], m.vertices[t[k]][1], m.vertices[t[k]][2]); };
+    return CGAL::collinear(p(0), p(1), p(2));
+  }));
+}
+
+// Exactly collinear triangles the mends left (a strip of them along one line, where each flip
+// meets another flat triangle): CGAL's repair collapses and flips them with exact predicates.
+// Returns how many there were.
+std::size_t remove_collinear_triangles(TriangleMesh& m) {
+  const std::size_t collinear = collinear_triangles(m);
+  if (collinear == 0) return 0;
+  detail::SurfaceMesh sm = detail::to_surface_mesh(m);
+  PMP::remove_degenerate_faces(sm);
+  sm.collect_garbage();
+  std::vector<Vec3> points;
+  for (auto v : sm.vertices()) points.push_back({sm.point(v).x(), sm.point(v).y(), sm.point(v).z()});
+  m = welded(points, sm);
+  return collinear;
+}
+
 // Mends the slivers rounding made (see mend_rounding_slivers) and numbers the result again.
 SliverMends mend_slivers(TriangleMesh& m) {
   double largest = 0;
   for (const auto& v : m.vertices) largest = std::max({largest, std::abs(v[0]), std::abs(v[1]), std::abs(v[2])});
   const double ulp = std::nextafter(largest, INFINITY) - largest;
-  const SliverMends mends = mend_rounding_slivers(m, kSliverUlps * ulp);
+  SliverMends mends = mend_rounding_slivers(m, kSliverUlps * ulp);
   if (mends.merged || mends.flipped) number_canonically(m);
+  mends.removed = remove_collinear_triangles(m);
   return mends;
 }
 
@@ -338,9 +370,10 @@ std::string ids_of(const std::vector<const Body*>& group) {
 }
 
 std::string mends_text(const SliverMends& m) {
-  if (!m.merged && !m.flipped) return "";
+  if (!m.merged && !m.flipped && !m.removed) return "";
   return "; rounding it to doubles left slivers within " + std::to_string(kSliverUlps) + " ulps of degenerate, mended by merging " +
-         std::to_string(m.merged) + " vertices and flipping " + std::to_string(m.flipped) + " edges";
+         std::to_string(m.merged) + " vertices, flipping " + std::to_string(m.flipped) + " edges and repairing " + std::to_string(m.removed) +
+         " collinear triangles";
 }
 
 std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {

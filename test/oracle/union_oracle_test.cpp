@@ -109,5 +109,32 @@ TEST(UnionOracle, RandomLatticeBodiesGiveTheExactUnionsVolume) {
   std::printf("unions %d, split or separate %d, errors %d\n", unions, split_or_separate, errors);
 }
 
+// Moves a body as scripts' random placements do: new[a] = flip[a] * (v[perm[a]] * scale - centre[perm[a]]) + shift[a].
+void place(Body& b, double scale, std::array<int, 3> perm, Vec3 flip, Vec3 centre, Vec3 shift) {
+  for (auto& v : b.mesh.vertices) {
+    const Vec3 o = v;
+    for (int a = 0; a < 3; ++a) v[a] = flip[a] * (o[perm[a]] * scale - centre[perm[a]]) + shift[a];
+  }
+  if (flip[0] * flip[1] * flip[2] * (perm == std::array<int, 3>{0, 1, 2} || perm == std::array<int, 3>{1, 2, 0} || perm == std::array<int, 3>{2, 0, 1} ? 1 : -1) < 0)
+    for (auto& t : b.mesh.triangles) std::swap(t[1], t[2]);
+}
+
+// The fandisk and the anchor placed so that faces of the two lie 1.7e-14 apart: the rounded union
+// has a strip of exactly collinear triangles along one line there (each flip met another flat
+// triangle), which failed as "a T-junction patched by a sliver" until CGAL's repair of degenerate
+// faces took what the mends left.
+TEST(UnionOracle, AStripOfCollinearTrianglesIsRepaired) {
+  auto bodies = read_bodies({std::string(CUTCELL_CGAL_DATA) + "/fandisk_large.off", std::string(CUTCELL_CGAL_DATA) + "/anchor.off"}, silent());
+  ASSERT_EQ(bodies.size(), 2u);
+  place(bodies[0], 0.5, {1, 2, 0}, {1, -1, 1}, {1.25, 7.625, -0.625}, {0.625, 0.0, -0.125});
+  place(bodies[1], 2.0, {0, 1, 2}, {-1, 1, -1}, {0, 0, 0}, {-1.0, -0.125, 0.0});
+  const auto r = mesh_bodies(bodies, cells_grid(20000), silent());
+  ASSERT_EQ(r.unions.groups.size(), 1u);
+  const auto& g = r.unions.groups[0];
+  EXPECT_GT(g.mended.removed, 0u);
+  EXPECT_NEAR(r.mesh_volume, g.exact_volume, 1e-12 * g.exact_volume);
+  expect_consistent(r);
+}
+
 }  // namespace
 }  // namespace cutcell::test
