@@ -114,7 +114,6 @@ TriangleMesh to_rounded(const ExactMesh& sm, int threads) {
 // shape a casting's engineer draws is within 2e-15 of its size of degenerate.
 constexpr int kSliverUlps = 8;
 
-
 std::size_t collinear_triangles(const TriangleMesh& m) {
   return std::size_t(std::count_if(m.triangles.begin(), m.triangles.end(), [&](const Tri& t) {
     const auto p = [&](int k) { return detail::Kernel::Point_3(m.vertices[t[k]][0], m.vertices[t[k]][1], m.vertices[t[k]][2]); };
