@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <functional>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <optional>
 #include <set>
@@ -48,11 +49,49 @@ using EK = CGAL::Exact_predicates_exact_constructions_kernel;
 using ExactMesh = CGAL::Surface_mesh<EK::Point_3>;
 using Nef = CGAL::Nef_polyhedron_3<EK>;
 
+std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+// The first vertex where two or more fans of triangles meet at a point only (a pinched body, such
+// as two cubes sharing a corner, which check_topology accepts), if any.
+std::optional<std::uint32_t> first_pinched_vertex(const TriangleMesh& m) {
+  std::vector<std::vector<std::pair<std::uint32_t, int>>> around(m.vertices.size());  // (triangle, corner)
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+    for (int c = 0; c < 3; ++c) around[m.triangles[t][c]].push_back({t, c});
+  for (std::uint32_t v = 0; v < around.size(); ++v) {
+    const auto& at = around[v];
+    std::vector<std::uint32_t> parent(at.size());
+    std::iota(parent.begin(), parent.end(), 0u);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> neighbours;  // (other end of an edge at v, index in at)
+    for (std::uint32_t k = 0; k < at.size(); ++k)
+      for (int d = 1; d <= 2; ++d) neighbours.push_back({m.triangles[at[k].first][(at[k].second + d) % 3], k});
+    std::sort(neighbours.begin(), neighbours.end());
+    for (std::size_t i = 1; i < neighbours.size(); ++i)
+      if (neighbours[i].first == neighbours[i - 1].first) parent[find_root(parent, neighbours[i].second)] = find_root(parent, neighbours[i - 1].second);
+    for (std::uint32_t k = 1; k < at.size(); ++k)
+      if (find_root(parent, k) != find_root(parent, 0)) return v;
+  }
+  return std::nullopt;
+}
+
+// Thrown past union_group's fallback to Nef polyhedra, which cannot take such a body either.
+struct PinchedBody {
+  const Body* body;
+};
+
+bool add_triangles(ExactMesh& sm, const TriangleMesh& m) {
+  for (const auto& v : m.vertices) sm.add_vertex(EK::Point_3(v[0], v[1], v[2]));
+  bool all = true;
+  for (const auto& t : m.triangles)
+    all &= sm.add_face(ExactMesh::Vertex_index(t[0]), ExactMesh::Vertex_index(t[1]), ExactMesh::Vertex_index(t[2])) != ExactMesh::null_face();
+  return all;
+}
+
 ExactMesh to_exact(const TriangleMesh& m) {
   ExactMesh sm;
-  for (const auto& v : m.vertices) sm.add_vertex(EK::Point_3(v[0], v[1], v[2]));
-  for (const auto& t : m.triangles)
-    sm.add_face(ExactMesh::Vertex_index(t[0]), ExactMesh::Vertex_index(t[1]), ExactMesh::Vertex_index(t[2]));
+  add_triangles(sm, m);
   return sm;
 }
 
@@ -202,9 +241,16 @@ std::vector<std::vector<std::size_t>> disjoint_classes(const std::vector<const B
   return classes;
 }
 
+// A halfedge mesh cannot hold a body pinched at a vertex (two fans there): such a body is no
+// operand of a corefinement, nor of a Nef polyhedron (from two vertices at one point CGAL's Nef
+// asserts), so it stops the union (see PinchedBody).
 ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std::size_t>& members) {
   ExactMesh sm;
-  for (const std::size_t b : members) sm += to_exact(group[b]->mesh);
+  for (const std::size_t b : members) {
+    ExactMesh one;
+    if (!add_triangles(one, group[b]->mesh)) throw PinchedBody{group[b]};
+    sm += one;
+  }
   return sm;
 }
 
@@ -356,6 +402,12 @@ Bounds bounds_of(const TriangleMesh& m) {
   return b;
 }
 
+std::string format_point(const Vec3& v) {
+  char text[96];
+  std::snprintf(text, sizeof text, "%.17g %.17g %.17g", v[0], v[1], v[2]);
+  return text;
+}
+
 std::vector<std::vector<std::uint32_t>> singletons(const std::vector<std::uint32_t>& members) {
   std::vector<std::vector<std::uint32_t>> out;
   for (const auto i : members) out.push_back({i});
@@ -373,11 +425,6 @@ std::string mends_text(const SliverMends& m) {
   return "; rounding it to doubles left slivers within " + std::to_string(kSliverUlps) + " ulps of degenerate, mended by merging " +
          std::to_string(m.merged) + " vertices, flipping " + std::to_string(m.flipped) + " edges and repairing " + std::to_string(m.removed) +
          " collinear triangles";
-}
-
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
 }
 
 }  // namespace
@@ -468,7 +515,14 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     bool manifold = true;
     ExactMesh exact;
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
-    run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
+    try {
+      run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
+    } catch (const PinchedBody& p) {
+      const Vec3& v = p.body->mesh.vertices[first_pinched_vertex(p.body->mesh).value_or(0)];
+      fail(ErrorKind::Geometry, p.body->source + ": pinched at (" + format_point(v) + "): two fans of facets meet there at a point only; such a "
+                                "body is meshed on its own, but the union with bodies " + ids_of(group) + " cannot take it: make its parts "
+                                "separate bodies (files or solids), or move them apart");
+    }
     const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
       if (warn) {
         if (parts.size() == members.size())

@@ -284,6 +284,22 @@ TEST(Union, AUnionThatIsNotAManifoldIsAnError) {
   }
 }
 
+// Two cubes sharing a corner in one body (meshed on its own) cannot be held by a halfedge mesh, so
+// neither corefinement nor Nef polyhedra can union it: a clear error instead of a broken operand
+// (it made a union with holes, or asserted in CGAL's Nef).
+TEST(Union, APinchedBodyIsAnErrorNamingItsPinch) {
+  std::vector<Body> bodies{make_body(welded(merged(box({0, 0, 0}, {1, 1, 1}), box({1, 1, 1}, {2, 2, 2}))), 1, "bowtie"),
+                           make_body(box({0.75, 0.75, 0.75}, {1.25, 1.25, 1.25}), 2, "cover")};
+  EXPECT_NO_THROW(mesh_one(bodies[0], cells_grid(8000)));
+  try {
+    mesh_bodies(bodies, cells_grid(8000), silent());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Geometry);
+    EXPECT_NE(std::string(e.what()).find("bowtie: pinched at (1 1 1)"), std::string::npos) << e.what();
+  }
+}
+
 // The octahedron's top vertex split in two 1e-10 apart, joined by an edge with a sliver each side.
 TEST(Slivers, AShortEdgeCollapses) {
   const TriangleMesh o = octahedron({0, 0, 0}, 1);
