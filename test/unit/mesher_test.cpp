@@ -271,17 +271,21 @@ TEST(Union, ABodyThatOnlyTouchesTheUnionIsMeshedBesideIt) {
   expect_consistent(m);
 }
 
+void expect_geometry_error(const std::vector<Body>& bodies, const std::string& message) {
+  try {
+    mesh_bodies(bodies, cells_grid(8000), silent());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Geometry);
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+  }
+}
+
 // C overlaps both, covering only part of their contact edge: no grouping makes a manifold.
 TEST(Union, AUnionThatIsNotAManifoldIsAnError) {
   std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({1, 1, 0}, {2, 2, 1}), 2, "b"),
                            make_body(box({0.5, 0.5, 0.2}, {1.5, 1.5, 0.4}), 3, "c")};
-  try {
-    mesh_bodies(bodies, cells_grid(20000), silent());
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::Geometry);
-    EXPECT_NE(std::string(e.what()).find("bodies 1+2+3 (a, ...): their union is not a manifold"), std::string::npos) << e.what();
-  }
+  expect_geometry_error(bodies, "bodies 1+2+3 (a, ...): their union is not a manifold");
 }
 
 // Two cubes sharing a corner in one body (meshed on its own) cannot be held by a halfedge mesh, so
@@ -291,13 +295,7 @@ TEST(Union, APinchedBodyIsAnErrorNamingItsPinch) {
   std::vector<Body> bodies{make_body(welded(merged(box({0, 0, 0}, {1, 1, 1}), box({1, 1, 1}, {2, 2, 2}))), 1, "bowtie"),
                            make_body(box({0.75, 0.75, 0.75}, {1.25, 1.25, 1.25}), 2, "cover")};
   EXPECT_NO_THROW(mesh_one(bodies[0], cells_grid(8000)));
-  try {
-    mesh_bodies(bodies, cells_grid(8000), silent());
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::Geometry);
-    EXPECT_NE(std::string(e.what()).find("bowtie: pinched at (1 1 1)"), std::string::npos) << e.what();
-  }
+  expect_geometry_error(bodies, "bowtie: pinched at (1 1 1)");
 }
 
 // The octahedron's top vertex split in two 1e-10 apart, joined by an edge with a sliver each side.
