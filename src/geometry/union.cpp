@@ -54,12 +54,15 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   return x;
 }
 
-// The first vertex where two or more fans of triangles meet at a point only (a pinched body, such
-// as two cubes sharing a corner, which check_topology accepts), if any.
-std::optional<std::uint32_t> first_pinched_vertex(const TriangleMesh& m) {
+// The mesh with a copy of each vertex where two or more fans of triangles meet at a point only (a
+// pinched body, such as two cubes sharing a corner, which check_topology accepts) for each fan
+// but its first, so that a halfedge mesh can hold it; `first` gets the first such vertex.
+TriangleMesh with_fans_apart(const TriangleMesh& m, std::optional<std::uint32_t>& first) {
   std::vector<std::vector<std::pair<std::uint32_t, int>>> around(m.vertices.size());  // (triangle, corner)
   for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
     for (int c = 0; c < 3; ++c) around[m.triangles[t][c]].push_back({t, c});
+  TriangleMesh out = m;
+  first.reset();
   for (std::uint32_t v = 0; v < around.size(); ++v) {
     const auto& at = around[v];
     std::vector<std::uint32_t> parent(at.size());
@@ -70,10 +73,19 @@ std::optional<std::uint32_t> first_pinched_vertex(const TriangleMesh& m) {
     std::sort(neighbours.begin(), neighbours.end());
     for (std::size_t i = 1; i < neighbours.size(); ++i)
       if (neighbours[i].first == neighbours[i - 1].first) parent[find_root(parent, neighbours[i].second)] = find_root(parent, neighbours[i - 1].second);
-    for (std::uint32_t k = 1; k < at.size(); ++k)
-      if (find_root(parent, k) != find_root(parent, 0)) return v;
+    std::vector<std::uint32_t> copy(at.size(), UINT32_MAX);  // per fan (by its root): its vertex
+    if (!at.empty()) copy[find_root(parent, 0)] = v;
+    for (std::uint32_t k = 0; k < at.size(); ++k) {
+      const std::uint32_t r = find_root(parent, k);
+      if (copy[r] == UINT32_MAX) {
+        copy[r] = std::uint32_t(out.vertices.size());
+        out.vertices.push_back(m.vertices[v]);
+        if (!first) first = v;
+      }
+      out.triangles[at[k].first][at[k].second] = copy[r];
+    }
   }
-  return std::nullopt;
+  return out;
 }
 
 // Thrown past union_group's fallback to Nef polyhedra, which cannot take such a body either.
@@ -445,6 +457,13 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
   std::vector<Bounds> bounds(bodies.size());
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     meshes[i] = detail::to_surface_mesh(bodies[i].mesh);
+    if (meshes[i].number_of_faces() != bodies[i].mesh.triangles.size()) {
+      // A pinched body (see with_fans_apart): the faces the halfedge mesh could not take would be
+      // missing from the test whether it meets others (and CGAL's precondition that it is closed
+      // fails).
+      std::optional<std::uint32_t> pinch;
+      meshes[i] = detail::to_surface_mesh(with_fans_apart(bodies[i].mesh, pinch));
+    }
     bounds[i] = bounds_of(bodies[i].mesh);
   }
   // Only bodies whose boxes meet can meet.
@@ -518,7 +537,9 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     try {
       run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
     } catch (const PinchedBody& p) {
-      const Vec3& v = p.body->mesh.vertices[first_pinched_vertex(p.body->mesh).value_or(0)];
+      std::optional<std::uint32_t> pinch;
+      with_fans_apart(p.body->mesh, pinch);
+      const Vec3& v = p.body->mesh.vertices[pinch.value_or(0)];
       fail(ErrorKind::Geometry, p.body->source + ": pinched at (" + format_point(v) + "): two fans of facets meet there at a point only; such a "
                                 "body is meshed on its own, but the union with bodies " + ids_of(group) + " cannot take it: make its parts "
                                 "separate bodies (files or solids), or move them apart");
