@@ -88,22 +88,11 @@ TriangleMesh with_fans_apart(const TriangleMesh& m, std::optional<std::uint32_t>
   return out;
 }
 
-// Thrown past union_group's fallback to Nef polyhedra, which cannot take such a body either.
-struct PinchedBody {
-  const Body* body;
-};
-
-bool add_triangles(ExactMesh& sm, const TriangleMesh& m) {
-  for (const auto& v : m.vertices) sm.add_vertex(EK::Point_3(v[0], v[1], v[2]));
-  bool all = true;
-  for (const auto& t : m.triangles)
-    all &= sm.add_face(ExactMesh::Vertex_index(t[0]), ExactMesh::Vertex_index(t[1]), ExactMesh::Vertex_index(t[2])) != ExactMesh::null_face();
-  return all;
-}
-
 ExactMesh to_exact(const TriangleMesh& m) {
   ExactMesh sm;
-  add_triangles(sm, m);
+  for (const auto& v : m.vertices) sm.add_vertex(EK::Point_3(v[0], v[1], v[2]));
+  for (const auto& t : m.triangles)
+    sm.add_face(ExactMesh::Vertex_index(t[0]), ExactMesh::Vertex_index(t[1]), ExactMesh::Vertex_index(t[2]));
   return sm;
 }
 
@@ -253,16 +242,9 @@ std::vector<std::vector<std::size_t>> disjoint_classes(const std::vector<const B
   return classes;
 }
 
-// A halfedge mesh cannot hold a body pinched at a vertex (two fans there): such a body is no
-// operand of a corefinement, nor of a Nef polyhedron (from two vertices at one point CGAL's Nef
-// asserts), so it stops the union (see PinchedBody).
 ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std::size_t>& members) {
   ExactMesh sm;
-  for (const std::size_t b : members) {
-    ExactMesh one;
-    if (!add_triangles(one, group[b]->mesh)) throw PinchedBody{group[b]};
-    sm += one;
-  }
+  for (const std::size_t b : members) sm += to_exact(group[b]->mesh);
   return sm;
 }
 
@@ -455,15 +437,14 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
   if (volumes.size() != bodies.size()) throw std::logic_error("union_intersecting_bodies: one volume a body");
   std::vector<detail::SurfaceMesh> meshes(bodies.size());
   std::vector<Bounds> bounds(bodies.size());
+  std::vector<std::optional<std::uint32_t>> pinch(bodies.size());  // see with_fans_apart
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     meshes[i] = detail::to_surface_mesh(bodies[i].mesh);
-    if (meshes[i].number_of_faces() != bodies[i].mesh.triangles.size()) {
-      // A pinched body (see with_fans_apart): the faces the halfedge mesh could not take would be
-      // missing from the test whether it meets others (and CGAL's precondition that it is closed
-      // fails).
-      std::optional<std::uint32_t> pinch;
-      meshes[i] = detail::to_surface_mesh(with_fans_apart(bodies[i].mesh, pinch));
-    }
+    // A halfedge mesh drops the faces of a pinched body that it cannot hold: the test whether the
+    // body meets others runs on a copy with its fans apart (CGAL's precondition that the mesh is
+    // closed failed otherwise), but no union can take it (see unite).
+    if (meshes[i].number_of_faces() != bodies[i].mesh.triangles.size())
+      meshes[i] = detail::to_surface_mesh(with_fans_apart(bodies[i].mesh, pinch[i]));
     bounds[i] = bounds_of(bodies[i].mesh);
   }
   // Only bodies whose boxes meet can meet.
@@ -530,20 +511,19 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     const std::vector<const Body*> group = group_of(members);
     double sum = 0;  // of the volumes
     for (const auto i : members) sum += std::abs(volumes[i]);
+    // Neither a corefinement nor a Nef polyhedron takes a pinched body (the first would get one
+    // with faces missing; with its fans apart, two vertices at one point, CGAL's Nef asserts).
+    for (const auto i : members)
+      if (pinch[i])
+        fail(ErrorKind::Geometry, bodies[i].source + ": pinched at (" + format_point(bodies[i].mesh.vertices[*pinch[i]]) +
+                                      "): two fans of facets meet there at a point only; such a body is meshed on its own, but the union "
+                                      "with bodies " + ids_of(group) + " cannot take it: make its parts separate bodies (files or "
+                                      "solids), or move them apart");
     std::string method;
     bool manifold = true;
     ExactMesh exact;
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
-    try {
-      run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
-    } catch (const PinchedBody& p) {
-      std::optional<std::uint32_t> pinch;
-      with_fans_apart(p.body->mesh, pinch);
-      const Vec3& v = p.body->mesh.vertices[pinch.value_or(0)];
-      fail(ErrorKind::Geometry, p.body->source + ": pinched at (" + format_point(v) + "): two fans of facets meet there at a point only; such a "
-                                "body is meshed on its own, but the union with bodies " + ids_of(group) + " cannot take it: make its parts "
-                                "separate bodies (files or solids), or move them apart");
-    }
+    run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
     const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
       if (warn) {
         if (parts.size() == members.size())
