@@ -11,6 +11,7 @@
 #include <exception>
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <numeric>
 
 #include <unistd.h>
@@ -225,6 +226,18 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
   return bodies;
 }
 
+namespace {
+
+// Reports each body's topology outcome and then its self-intersection test (`crossings(i)`, which
+// throws its error), body after body: the first error is that of the first body with one, whatever
+// ran side by side.
+void report_in_order(const std::vector<Outcome>& topology, const WarningSink& warn, const std::function<void(std::size_t)>& crossings) {
+  for (std::size_t i = 0; i < topology.size(); ++i) {
+    topology[i].report(warn);
+    crossings(i);
+  }
+}
+
 // Topology and self-intersections of every body, reported as if one body were checked after the
 // other (its warnings, then its first error). After a union, only the bodies it made are checked,
 // their self-intersections near what it changed; the others keep their check from before it.
@@ -237,18 +250,33 @@ std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, cons
     if (!unions || unions->input_of[i] < 0) which.push_back(i);
     else checks[i] = before.at(std::size_t(unions->input_of[i]));
   std::size_t group = 0;  // the union bodies come in the order of their groups
-  const auto topology = check_topologies(bodies, which, checks, threads);
-  for (std::size_t i = 0; i < bodies.size(); ++i) {
-    Body& b = bodies[i];
-    topology[i].report(warn);
+  report_in_order(check_topologies(bodies, which, checks, threads), warn, [&](std::size_t i) {
     if (!unions) {
-      geometry::check_self_intersections(b, nullptr, threads);
+      geometry::check_self_intersections(bodies[i], nullptr, threads);
     } else if (unions->input_of[i] < 0) {
-      const auto changed = geometry::changed_triangles(b.mesh, unions->groups[group++].input_triangles);
-      geometry::check_self_intersections(b, &changed, threads);
+      const auto changed = geometry::changed_triangles(bodies[i].mesh, unions->groups[group++].input_triangles);
+      geometry::check_self_intersections(bodies[i], &changed, threads);
     }
-  }
+  });
   return checks;
+}
+
+// Whether the boxes of two of the bodies meet (else the union has nothing to corefine).
+bool any_boxes_meet(const std::vector<Body>& bodies) {
+  std::vector<std::pair<Vec3, Vec3>> boxes;
+  for (const auto& b : bodies) {
+    Vec3 lo = b.mesh.vertices.front(), hi = lo;
+    for (const auto& v : b.mesh.vertices)
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+    boxes.push_back({lo, hi});
+  }
+  std::sort(boxes.begin(), boxes.end(), [](const auto& p, const auto& q) { return p.first[0] < q.first[0]; });
+  for (std::size_t i = 0; i < boxes.size(); ++i)
+    for (std::size_t j = i + 1; j < boxes.size() && boxes[j].first[0] <= boxes[i].second[0]; ++j)
+      if (boxes[j].first[1] <= boxes[i].second[1] && boxes[i].first[1] <= boxes[j].second[1] && boxes[j].first[2] <= boxes[i].second[2] &&
+          boxes[i].first[2] <= boxes[j].second[2])
+        return true;
+  return false;
 }
 
 // The union's bodies are checked like inputs, but what breaks them is the rounding of the exact
@@ -265,6 +293,70 @@ std::vector<geometry::BodyCheck> validate_union(std::vector<Body>& bodies, const
   }
 }
 
+// Validates several bodies and puts the union of each set that meets in its place. Topology first
+// (the union takes only closed manifold meshes). The union's corefinement runs on one thread: with
+// two and bodies whose boxes meet, the self-intersection tests run beside it on the other, and the
+// union waits for them where it must (see union_intersecting_bodies). Warnings and errors come as
+// if the tests had run first: the inputs', body by body, then the union's. Casting set: 0.05 s of
+// tests hidden under a 0.2 s corefinement.
+void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& reporter, int threads) {
+  std::vector<Outcome> topology;
+  bool beside = false;
+  clock.run("validate", [&] {
+    r.checks.assign(r.bodies.size(), {});
+    topology = check_topologies(r.bodies, all_of(r.bodies.size()), r.checks, threads);
+    beside = threads > 1 && std::none_of(topology.begin(), topology.end(), [](const Outcome& o) { return bool(o.error); }) &&
+             any_boxes_meet(r.bodies);
+    if (!beside) report_in_order(topology, reporter.warning, [&](std::size_t i) { geometry::check_self_intersections(r.bodies[i], nullptr, threads); });
+    return 0;
+  });
+  clock.run("union", [&] {
+    std::vector<double> volumes;
+    for (const auto& c : r.checks) volumes.push_back(c.volume);
+    if (!beside) {
+      r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, reporter.warning, threads);
+    } else {
+      std::vector<std::exception_ptr> crossing(r.bodies.size());
+      std::promise<void> passed;
+      const std::shared_future<void> inputs = passed.get_future().share();
+      std::vector<std::string> warnings;
+      std::exception_ptr union_error;
+      const auto check_inputs = [&] {
+        for (std::size_t i = 0; i < r.bodies.size(); ++i) {
+          try {
+            geometry::check_self_intersections(r.bodies[i], nullptr, 1);
+          } catch (...) {
+            crossing[i] = std::current_exception();
+            passed.set_exception(crossing[i]);
+            return;
+          }
+        }
+        passed.set_value();
+      };
+      const auto unite = [&] {
+        try {
+          r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, [&](const std::string& w) { warnings.push_back(w); }, threads,
+                                                         [&] { inputs.get(); });
+        } catch (...) {
+          union_error = std::current_exception();
+        }
+      };
+      run_beside(threads, unite, check_inputs);
+      report_in_order(topology, reporter.warning, [&](std::size_t i) {
+        if (crossing[i]) std::rethrow_exception(crossing[i]);
+      });
+      if (union_error) std::rethrow_exception(union_error);
+      if (reporter.warning)
+        for (const auto& w : warnings) reporter.warning(w);
+    }
+    // The rounded union is checked like an input (rounding must not have broken it), its
+    // self-intersections only near the triangles the union cut.
+    if (!r.unions.groups.empty()) r.checks = validate_union(r.bodies, reporter.warning, r.unions, threads, r.checks);
+    return 0;
+  });
+}
+}  // namespace
+
 MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, const Reporter& reporter) {
   MeshResult r;
   const int threads = r.threads = resolve_threads(settings.threads);
@@ -272,18 +364,11 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   StageClock clock(r, reporter);
   r.bodies = std::move(bodies);
   const bool union_follows = settings.union_bodies && r.bodies.size() > 1;
-  clock.run("validate", [&] {
-    r.checks = validate_bodies(r.bodies, reporter.warning, nullptr, threads);
-    return 0;
-  });
   if (union_follows) {
-    clock.run("union", [&] {
-      std::vector<double> volumes;
-      for (const auto& c : r.checks) volumes.push_back(c.volume);
-      r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, reporter.warning, threads);
-      // The rounded union is checked like an input (rounding must not have broken it), its
-      // self-intersections only near the triangles the union cut.
-      if (!r.unions.groups.empty()) r.checks = validate_union(r.bodies, reporter.warning, r.unions, threads, r.checks);
+    validate_and_unite(r, clock, reporter, threads);
+  } else {
+    clock.run("validate", [&] {
+      r.checks = validate_bodies(r.bodies, reporter.warning, nullptr, threads);
       return 0;
     });
   }

@@ -252,7 +252,8 @@ ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std:
 // about the size of both inputs whether or not they meet, so the large ones should take part in as
 // few as possible. Two parts none of whose bodies meet are joined without one. Ties go to the
 // earlier part, so the order is fixed by the input.
-ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets, std::string& method, bool& manifold) {
+ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets, const std::function<void()>& inputs_checked, std::string& method,
+                      bool& manifold) {
   try {
     struct Part {
       std::size_t triangles, order;
@@ -290,11 +291,22 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
       Part u{0, next_order, a.members, {}};
       u.members.insert(u.members.end(), b.members.begin(), b.members.end());
       if (any_meet(a, b)) {
-        if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, u.mesh)) throw std::runtime_error("non-manifold result");
-        if (parts.size() > 2 && has_pinched_vertex(u.mesh)) {
-          pinching.insert({a.order, b.order});  // a and b stay (corefined, which changes no shape)
+        // The union goes into the larger operand, in place: CGAL then drops its patches inside the
+        // other and appends the other's patches outside it, where a new mesh would take a copy of
+        // every face of both (casting set: the corefinement 0.22 -> 0.19 s, the same union).
+        std::optional<ExactMesh> before;  // b as it was, should the pair have to wait
+        if (parts.size() > 2) before = b.mesh;
+        // Inputs not yet checked for self-intersections (see union_intersecting_bodies): CGAL checks
+        // the triangles where they meet, which its corefinement relies on.
+        const auto guard = CGAL::parameters::throw_on_self_intersection(bool(inputs_checked));
+        if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, b.mesh, guard)) throw std::runtime_error("non-manifold result");
+        b.mesh.collect_garbage();
+        if (before && has_pinched_vertex(b.mesh)) {
+          b.mesh = std::move(*before);
+          pinching.insert({a.order, b.order});  // a and b stay (a corefined, which changes no shape)
           continue;
         }
+        u.mesh = std::move(b.mesh);
       } else {
         u.mesh = std::move(a.mesh);
         u.mesh += b.mesh;
@@ -308,7 +320,9 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
     method = "corefinement";
     return std::move(parts.front().mesh);
   } catch (const std::exception&) {
-    // Contacts along edges or vertices give non-manifold results that corefinement refuses.
+    // Contacts along edges or vertices give non-manifold results that corefinement refuses (or a
+    // self-intersecting input: Nef polyhedra are not built before the inputs have passed).
+    if (inputs_checked) inputs_checked();
     method = "nef";
     auto nef = union_by_nef(group);
     manifold = nef.has_value();
@@ -431,7 +445,7 @@ std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std:
 }
 
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vector<double>& volumes, const WarningSink& warn,
-                                      int threads) {
+                                      int threads, const std::function<void()>& inputs_checked) {
   UnionReport report;
   if (bodies.size() < 2) return report;
   if (volumes.size() != bodies.size()) throw std::logic_error("union_intersecting_bodies: one volume a body");
@@ -523,7 +537,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     bool manifold = true;
     ExactMesh exact;
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
-    run_beside(threads, [&] { exact = union_group(group, meets_among(members), method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
+    run_beside(threads, [&] { exact = union_group(group, meets_among(members), inputs_checked, method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
     const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
       if (warn) {
         if (parts.size() == members.size())
@@ -568,6 +582,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
       if (find_root(parent, i) == root) members.push_back(i);
     if (!members.empty()) unite(members, true);
   }
+  if (inputs_checked) inputs_checked();  // the tests read the bodies
   bodies = std::move(out);
   return report;
 }

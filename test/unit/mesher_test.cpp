@@ -448,6 +448,41 @@ TEST(Validation, BodiesAreReportedInTheirOrder) {
   }
 }
 
+// With bodies to unite, the self-intersection tests run beside the union (two threads or more),
+// but the inputs' warnings and first error still come before anything of the union's: its
+// warning for the pair it did unite, its error for the pinched body it found at once.
+TEST(Validation, InputsAreReportedBeforeTheUnion) {
+  auto flipped = box({0, 0, 0}, {1, 1, 1});
+  std::swap(flipped.triangles[3][1], flipped.triangles[3][2]);
+  // Crosses itself where it meets `flipped` (CGAL's corefinement finds that too).
+  const auto crossing = merged(box({0.5, 0.1, 0.1}, {1.5, 0.9, 0.9}), box({0.8, 0.3, 0.3}, {2, 0.7, 0.7}));
+  const auto bowtie = welded(merged(box({5, 0, 0}, {6, 1, 1}), box({6, 1, 1}, {7, 2, 2})));
+  const auto far_crossing = merged(box({0, 5, 0}, {1, 6, 1}), box({0.5, 5.5, 0.5}, {1.5, 6.5, 1.5}));
+  const std::vector<std::pair<std::vector<Body>, std::string>> cases{
+      {{make_body(box({0, 0, 5}, {1, 1, 6}), 1, "a.stl"), make_body(box({0.5, 0.5, 5.5}, {1.5, 1.5, 6.5}), 2, "b.stl"),
+        make_body(flipped, 3, "c.stl"), make_body(crossing, 4, "d.stl")},
+       "d.stl: the surface intersects itself"},
+      {{make_body(flipped, 1, "c.stl"), make_body(bowtie, 2, "bowtie.stl"), make_body(box({5.75, 0.75, 0.75}, {6.25, 1.25, 1.25}), 3, "cover.stl"),
+        make_body(far_crossing, 4, "e.stl")},
+       "e.stl: the surface intersects itself"}};
+  for (const auto& [bodies, error] : cases)
+    for (int threads : {1, 2, 3}) {
+      std::vector<std::string> warnings;
+      Reporter rep{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
+      MeshSettings s;
+      s.grid = cells_grid(1000);
+      s.threads = threads;
+      try {
+        mesh_bodies(bodies, s, rep);
+        ADD_FAILURE() << "no error";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(error), std::string::npos) << threads << " threads: " << e.what();
+      }
+      ASSERT_EQ(warnings.size(), 1u) << threads << " threads: " << (warnings.empty() ? "" : warnings.back());
+      EXPECT_NE(warnings[0].find("c.stl: re-oriented 1 facet"), std::string::npos) << warnings[0];
+    }
+}
+
 TEST(Validation, NestedShellsWithSameOrientationAreAnError) {
   auto m = merged(box({0, 0, 0}, {1, 1, 1}), box({0.3, 0.3, 0.3}, {0.6, 0.6, 0.6}));  // cavity not inverted
   EXPECT_THROW(mesh_one(make_body(m), cells_grid(2000)), Error);
