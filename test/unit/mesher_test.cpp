@@ -454,13 +454,15 @@ TEST(Validation, BodiesAreReportedInTheirOrder) {
 TEST(Validation, InputsAreReportedBeforeTheUnion) {
   auto flipped = box({0, 0, 0}, {1, 1, 1});
   std::swap(flipped.triangles[3][1], flipped.triangles[3][2]);
-  // Crosses itself where it meets `flipped` (CGAL's corefinement finds that too).
+  // Crosses itself (the second box's sides through the first's end at x = 1.5); e.stl's sides cut
+  // both there, so CGAL's corefinement finds the crossing too, and the union waits for the tests
+  // before it falls back to Nef polyhedra.
   const auto crossing = merged(box({0.5, 0.1, 0.1}, {1.5, 0.9, 0.9}), box({0.8, 0.3, 0.3}, {2, 0.7, 0.7}));
   const auto bowtie = welded(merged(box({5, 0, 0}, {6, 1, 1}), box({6, 1, 1}, {7, 2, 2})));
   const auto far_crossing = merged(box({0, 5, 0}, {1, 6, 1}), box({0.5, 5.5, 0.5}, {1.5, 6.5, 1.5}));
   const std::vector<std::pair<std::vector<Body>, std::string>> cases{
       {{make_body(box({0, 0, 5}, {1, 1, 6}), 1, "a.stl"), make_body(box({0.5, 0.5, 5.5}, {1.5, 1.5, 6.5}), 2, "b.stl"),
-        make_body(flipped, 3, "c.stl"), make_body(crossing, 4, "d.stl")},
+        make_body(flipped, 3, "c.stl"), make_body(crossing, 4, "d.stl"), make_body(box({1.3, 0.25, 0.4}, {1.7, 0.35, 1.2}), 5, "e.stl")},
        "d.stl: the surface intersects itself"},
       {{make_body(flipped, 1, "c.stl"), make_body(bowtie, 2, "bowtie.stl"), make_body(box({5.75, 0.75, 0.75}, {6.25, 1.25, 1.25}), 3, "cover.stl"),
         make_body(far_crossing, 4, "e.stl")},
