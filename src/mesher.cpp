@@ -311,10 +311,8 @@ void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& report
     return 0;
   });
   clock.run("union", [&] {
-    std::vector<double> volumes;
-    for (const auto& c : r.checks) volumes.push_back(c.volume);
     if (!beside) {
-      r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, reporter.warning, threads);
+      r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning, threads);
     } else {
       std::vector<std::exception_ptr> crossing(r.bodies.size());
       std::promise<void> passed;
@@ -335,7 +333,7 @@ void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& report
       };
       const auto unite = [&] {
         try {
-          r.unions = geometry::union_intersecting_bodies(r.bodies, volumes, [&](const std::string& w) { warnings.push_back(w); }, threads,
+          r.unions = geometry::union_intersecting_bodies(r.bodies, [&](const std::string& w) { warnings.push_back(w); }, threads,
                                                          [&] { inputs.get(); });
         } catch (...) {
           union_error = std::current_exception();

@@ -377,23 +377,6 @@ std::vector<std::array<Vec3, 3>> sorted_input_triangles(const std::vector<const 
   return out;
 }
 
-// Whether every edge has exactly two triangles (the union of bodies that touch along an edge has
-// four there).
-bool edges_used_twice(const TriangleMesh& m) {
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
-  edges.reserve(3 * m.triangles.size());
-  for (const auto& t : m.triangles)
-    for (int c = 0; c < 3; ++c) edges.push_back(std::minmax(t[c], t[(c + 1) % 3]));
-  std::sort(edges.begin(), edges.end());
-  for (std::size_t b = 0; b < edges.size();) {
-    std::size_t e = b;
-    while (e < edges.size() && edges[e] == edges[b]) ++e;
-    if (e - b != 2) return false;
-    b = e;
-  }
-  return true;
-}
-
 struct Bounds {
   Vec3 lo, hi;
   bool meets(const Bounds& o) const {
@@ -414,12 +397,6 @@ std::string format_point(const Vec3& v) {
   char text[96];
   std::snprintf(text, sizeof text, "%.17g %.17g %.17g", v[0], v[1], v[2]);
   return text;
-}
-
-std::vector<std::vector<std::uint32_t>> singletons(const std::vector<std::uint32_t>& members) {
-  std::vector<std::vector<std::uint32_t>> out;
-  for (const auto i : members) out.push_back({i});
-  return out;
 }
 
 std::string ids_of(const std::vector<const Body*>& group) {
@@ -444,11 +421,10 @@ std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std:
   return changed;
 }
 
-UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vector<double>& volumes, const WarningSink& warn,
+UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                       int threads, const std::function<void()>& inputs_checked) {
   UnionReport report;
   if (bodies.size() < 2) return report;
-  if (volumes.size() != bodies.size()) throw std::logic_error("union_intersecting_bodies: one volume a body");
   std::vector<detail::SurfaceMesh> meshes(bodies.size());
   std::vector<Bounds> bounds(bodies.size());
   std::vector<std::optional<std::uint32_t>> pinch(bodies.size());  // see with_fans_apart
@@ -486,11 +462,6 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     for (const auto i : members) group.push_back(&bodies[i]);
     return group;
   };
-  // Whether the union adds nothing to the volumes but a contact along an edge or at a point (and
-  // is not a manifold there).
-  const auto adds_only_contact = [&](const TriangleMesh& rounded, double union_volume, double sum) {
-    return std::abs(union_volume - sum) <= 1e-12 * sum && !edges_used_twice(rounded);
-  };
   // The members' groups once the pairs that only touch are not counted as meeting, each sorted,
   // in the order of their first members.
   const auto without_touching_pairs = [&](const std::vector<std::uint32_t>& members) {
@@ -523,8 +494,6 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
       return;
     }
     const std::vector<const Body*> group = group_of(members);
-    double sum = 0;  // of the volumes
-    for (const auto i : members) sum += std::abs(volumes[i]);
     // Neither a corefinement nor a Nef polyhedron takes a pinched body (the first would get one
     // with faces missing; with its fans apart, two vertices at one point, CGAL's Nef asserts).
     for (const auto i : members)
@@ -558,9 +527,6 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const std::vect
     TriangleMesh rounded = to_rounded(exact, threads);  // first: see to_rounded()
     const SliverMends mended = mend_slivers(rounded);
     const double union_volume = interval_volume(exact);
-    // Their union would add nothing but the contact: meshed side by side, each cell's fractions
-    // summed over them.
-    if (adds_only_contact(rounded, union_volume, sum)) return side_by_side(singletons(members));
     Body u;
     u.id = group.front()->id;
     u.source = "union of";

@@ -208,9 +208,8 @@ TEST(Union, TheUnionDoesNotDependOnTheHeapsHistory) {
     for (int i = 0; i < 300 * history; ++i) junk.emplace_back(new char[std::size_t(i * 7919 % 200000 + 16)]);
     for (std::size_t i = 0; i < junk.size(); i += 2) junk[i].reset();
     auto b = bodies();
-    std::vector<double> volumes;
-    for (auto& body : b) volumes.push_back(geometry::check_topology(body, silent().warning).volume);
-    geometry::union_intersecting_bodies(b, volumes, silent().warning);
+    for (auto& body : b) geometry::check_topology(body, silent().warning);
+    geometry::union_intersecting_bodies(b, silent().warning);
     ASSERT_EQ(b.size(), 1u);
     unions.push_back(b.front().mesh);
   }
