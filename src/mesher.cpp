@@ -280,7 +280,8 @@ bool any_boxes_meet(const std::vector<Body>& bodies) {
 }
 
 // The union's bodies are checked like inputs, but what breaks them is the rounding of the exact
-// union (the inputs passed), so an error's advice to repair the model would mislead.
+// union (the inputs passed): the checks give them no advice to repair a model (Body::is_union),
+// this says what to do instead.
 std::vector<geometry::BodyCheck> validate_union(std::vector<Body>& bodies, const WarningSink& warn, const geometry::UnionReport& unions,
                                                 int threads, const std::vector<geometry::BodyCheck>& before) {
   try {

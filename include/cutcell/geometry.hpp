@@ -20,6 +20,10 @@ struct BodyCheck {
 double enclosed_volume(const TriangleMesh& mesh);
 double surface_area(const TriangleMesh& mesh);
 
+// "; " and the advice to repair the model, for a body read from a file; nothing for a union's body
+// (see Body::is_union: the caller says what to do about the union).
+std::string repair_advice(const Body& body, const std::string& advice);
+
 // Topology: every edge shared by exactly two triangles that traverse it in opposite directions.
 // Throws Error(BadInput) naming the file, facet and edge; flips an inward body with a warning.
 BodyCheck check_topology(Body& body, const WarningSink& warn);

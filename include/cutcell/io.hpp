@@ -30,6 +30,9 @@ struct Body {
   int id = 0;  // 1-based, in input order
   std::string source;
   TriangleMesh mesh;
+  // Made by the union step: what breaks it is the union or its rounding (every input passed the
+  // checks), so the checks' advice to repair a model does not apply.
+  bool is_union = false;
 };
 
 using WarningSink = std::function<void(const std::string&)>;

@@ -392,7 +392,7 @@ void check_self_intersections(const Body& body, const std::vector<std::uint8_t>*
     const auto& pair = pairs.front();
     fail(ErrorKind::Geometry, body.source + ": the surface intersects itself: facets " + std::to_string(body.mesh.facet[pair.first]) +
                                   " and " + std::to_string(body.mesh.facet[pair.second]) +
-                                  " cross; repair the model (or split it into bodies for the union step)");
+                                  " cross" + repair_advice(body, "repair the model (or split it into bodies for the union step)"));
   }
 }
 

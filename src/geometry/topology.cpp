@@ -121,7 +121,8 @@ double surface_area(const TriangleMesh& m) {
 }
 
 namespace {
-void check_duplicates(const TriangleMesh& m, const std::string& where) {
+void check_duplicates(const TriangleMesh& m, const Body& body) {
+  const std::string& where = body.source;
   std::vector<std::pair<Tri, std::uint32_t>> sorted;
   sorted.reserve(m.triangles.size());
   for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
@@ -142,9 +143,9 @@ void check_duplicates(const TriangleMesh& m, const std::string& where) {
     if (sorted[k].first == sorted[k - 1].first) {
       const std::string pair = std::to_string(m.facet[sorted[k - 1].second]) + " and " + std::to_string(m.facet[sorted[k].second]);
       if (same_turn(sorted[k - 1].second, sorted[k].second))
-        fail(ErrorKind::BadInput, where + ": duplicate facets " + pair + " have the same three corners; remove one");
+        fail(ErrorKind::BadInput, where + ": duplicate facets " + pair + " have the same three corners" + repair_advice(body, "remove one"));
       fail(ErrorKind::BadInput, where + ": facets " + pair + " are the same triangle facing both ways (a sheet of zero thickness "
-                                        "or an internal wall); remove both");
+                                        "or an internal wall)" + repair_advice(body, "remove both"));
     }
 }
 // Removes the facets whose corners are exactly collinear (they bound nothing) and returns their
@@ -251,6 +252,8 @@ mpz_class orient_shells(const ExactVolume& exact, TriangleMesh& m, const std::ve
 }
 }  // namespace
 
+std::string repair_advice(const Body& body, const std::string& advice) { return body.is_union ? std::string() : "; " + advice; }
+
 BodyCheck check_topology(Body& body, const WarningSink& warn) {
   TriangleMesh& m = body.mesh;
   const std::string where = body.source;
@@ -261,7 +264,7 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
   const auto zero_area = drop_zero_area_facets(m);
   if (m.triangles.empty()) fail(ErrorKind::BadInput, where + ": no usable facets: every facet has zero area (collinear corners)");
   remove_unused_vertices(m);
-  check_duplicates(m, where);
+  check_duplicates(m, body);
   auto edges = sorted_edges(m);
   std::vector<std::uint32_t> parent(m.triangles.size());
   std::iota(parent.begin(), parent.end(), 0u);
@@ -298,7 +301,7 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
       fail(ErrorKind::BadInput, where + ": non-manifold edge " + describe_edge(m, first.lo, first.hi) + " shared by " +
                                     std::to_string(uses) + " facets (" + facet(first.tri) + ", " + facet(edges[b + 1].tri) +
                                     ", ...); " +
-                                    (body.source.starts_with("union of")
+                                    (body.is_union
                                          ? std::string("the union of these bodies touches itself along this edge: move a body off the contact or merge them in CAD")
                                          : std::string("split the touching solids into separate files")));
     const bool same = first.forward == edges[b + 1].forward;
@@ -312,11 +315,11 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     // the surface is closed only through a facet that encloses nothing, which cannot be meshed.
     fail(ErrorKind::BadInput, where + ": facet " + std::to_string(zero_area.front()) + " has zero area (collinear corners) and the surface "
                                   "is not closed without it (" + std::to_string(open_edges) + " open edge(s), first " +
-                                  describe_edge(m, first_open->lo, first_open->hi) + "): a T-junction patched by a sliver; repair the model");
+                                  describe_edge(m, first_open->lo, first_open->hi) + "): a T-junction patched by a sliver" + repair_advice(body, "repair the model"));
   if (open_edges)
     fail(ErrorKind::BadInput, where + ": surface is not closed: " + std::to_string(open_edges) + " edge(s) without a neighbour, first " +
                                   describe_edge(m, first_open->lo, first_open->hi) + " of " + facet(first_open->tri) +
-                                  " (a hole in the surface); close it before meshing");
+                                  " (a hole in the surface)" + repair_advice(body, "close it before meshing"));
   // Orientation: walk each shell, giving every facet its parity relative to the shell's first;
   // the minority is re-oriented (single flipped facets), a contradiction means no orientation.
   std::vector<std::int8_t> parity(m.triangles.size(), -1);

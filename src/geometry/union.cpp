@@ -530,6 +530,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     Body u;
     u.id = group.front()->id;
     u.source = "union of";
+    u.is_union = true;
     const std::string ids = ids_of(group);
     for (const Body* b : group) u.source += " " + b->source;
     u.mesh = std::move(rounded);

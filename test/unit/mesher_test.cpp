@@ -484,6 +484,32 @@ TEST(Validation, InputsAreReportedBeforeTheUnion) {
     }
 }
 
+// A union's body that fails a check was broken by the union, not drawn so: no advice to repair a
+// model (the mesher says what to do about the union instead).
+TEST(Validation, AUnionsBodyGetsNoAdviceToRepairAModel) {
+  auto open = box({0, 0, 0}, {1, 1, 1});
+  open.triangles.pop_back();
+  const auto crossing = merged(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5}));
+  for (const bool is_union : {false, true}) {
+    Body a = make_body(open, 1, "a.stl"), b = make_body(crossing, 2, "b.stl");
+    a.is_union = b.is_union = is_union;
+    const auto message = [](auto&& check) {
+      try {
+        check();
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+      return std::string("no error");
+    };
+    const std::string hole = message([&] { geometry::check_topology(a, nullptr); });
+    const std::string cross = message([&] { geometry::check_self_intersections(b); });
+    EXPECT_NE(hole.find("a.stl: surface is not closed"), std::string::npos) << hole;
+    EXPECT_NE(cross.find("b.stl: the surface intersects itself"), std::string::npos) << cross;
+    EXPECT_EQ(hole.find("close it") == std::string::npos, is_union) << hole;
+    EXPECT_EQ(cross.find("repair the model") == std::string::npos, is_union) << cross;
+  }
+}
+
 TEST(Validation, NestedShellsWithSameOrientationAreAnError) {
   auto m = merged(box({0, 0, 0}, {1, 1, 1}), box({0.3, 0.3, 0.3}, {0.6, 0.6, 0.6}));  // cavity not inverted
   EXPECT_THROW(mesh_one(make_body(m), cells_grid(2000)), Error);
