@@ -421,6 +421,26 @@ TEST(Validation, SelfIntersectionIsAnError) {
   }
 }
 
+// The first error's message ("no error" if none) and the warnings of meshing `bodies`.
+struct Reported {
+  std::string error = "no error";
+  std::vector<std::string> warnings;
+};
+Reported reported(const std::vector<Body>& bodies, int threads, bool union_bodies) {
+  Reported r;
+  Reporter rep{[&](const std::string& w) { r.warnings.push_back(w); }, nullptr};
+  MeshSettings s;
+  s.grid = cells_grid(1000);
+  s.threads = threads;
+  s.union_bodies = union_bodies;
+  try {
+    mesh_bodies(bodies, s, rep);
+  } catch (const Error& e) {
+    r.error = e.what();
+  }
+  return r;
+}
+
 // The bodies' topology is checked side by side, but warnings and the error come as if each body
 // were checked in turn: the first body's flipped facet is reported, then its self-intersection,
 // not the open surface of a later body (found first when the bodies run side by side).
@@ -430,20 +450,11 @@ TEST(Validation, BodiesAreReportedInTheirOrder) {
   auto open = box({3, 0, 0}, {4, 1, 1});
   open.triangles.pop_back();
   for (int threads : {1, 2, 3}) {
-    std::vector<std::string> warnings;
-    Reporter rep{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
-    MeshSettings s;
-    s.grid = cells_grid(1000);
-    s.threads = threads;
-    s.union_bodies = false;
-    try {
-      mesh_bodies({make_body(flipped_and_crossing, 1, "first.stl"), make_body(open, 2, "second.stl"), make_body(open, 3, "third.stl")}, s, rep);
-      FAIL() << "no error";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("first.stl: the surface intersects itself"), std::string::npos) << e.what();
-    }
-    ASSERT_EQ(warnings.size(), 1u) << threads << " threads";
-    EXPECT_NE(warnings[0].find("first.stl: re-oriented 1 facet"), std::string::npos) << warnings[0];
+    const auto r = reported({make_body(flipped_and_crossing, 1, "first.stl"), make_body(open, 2, "second.stl"), make_body(open, 3, "third.stl")},
+                            threads, false);
+    EXPECT_NE(r.error.find("first.stl: the surface intersects itself"), std::string::npos) << r.error;
+    ASSERT_EQ(r.warnings.size(), 1u) << threads << " threads";
+    EXPECT_NE(r.warnings[0].find("first.stl: re-oriented 1 facet"), std::string::npos) << r.warnings[0];
   }
 }
 
@@ -468,19 +479,10 @@ TEST(Validation, InputsAreReportedBeforeTheUnion) {
        "e.stl: the surface intersects itself"}};
   for (const auto& [bodies, error] : cases)
     for (int threads : {1, 2, 3}) {
-      std::vector<std::string> warnings;
-      Reporter rep{[&](const std::string& w) { warnings.push_back(w); }, nullptr};
-      MeshSettings s;
-      s.grid = cells_grid(1000);
-      s.threads = threads;
-      try {
-        mesh_bodies(bodies, s, rep);
-        ADD_FAILURE() << "no error";
-      } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find(error), std::string::npos) << threads << " threads: " << e.what();
-      }
-      ASSERT_EQ(warnings.size(), 1u) << threads << " threads: " << (warnings.empty() ? "" : warnings.back());
-      EXPECT_NE(warnings[0].find("c.stl: re-oriented 1 facet"), std::string::npos) << warnings[0];
+      const auto r = reported(bodies, threads, true);
+      EXPECT_NE(r.error.find(error), std::string::npos) << threads << " threads: " << r.error;
+      ASSERT_EQ(r.warnings.size(), 1u) << threads << " threads: " << (r.warnings.empty() ? "" : r.warnings.back());
+      EXPECT_NE(r.warnings[0].find("c.stl: re-oriented 1 facet"), std::string::npos) << r.warnings[0];
     }
 }
 
