@@ -11,7 +11,9 @@
 #include <exception>
 #include <filesystem>
 #include <functional>
-#include <future>
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <numeric>
 
 #include <unistd.h>
@@ -294,10 +296,51 @@ std::vector<geometry::BodyCheck> validate_union(std::vector<Body>& bodies, const
   }
 }
 
+// The bodies' self-intersection tests, a body at a time from a shared queue, the largest first: a
+// thread beside the union works through it, and the union's thread joins in when it has to wait
+// for them (nothing left to corefine, or Nef polyhedra ahead), so that neither core idles.
+class SharedChecks {
+ public:
+  explicit SharedChecks(const std::vector<Body>& bodies)
+      : bodies_(bodies), order_(largest_first(all_of(bodies.size()), [&](std::size_t i) { return bodies[i].mesh.triangles.size(); })),
+        crossing_(bodies.size()) {}
+  void work() {
+    for (std::size_t k; (k = next_.fetch_add(1)) < order_.size();) {
+      const std::size_t i = order_[k];
+      try {
+        geometry::check_self_intersections(bodies_[i], nullptr, 1);
+      } catch (...) {
+        crossing_[i] = std::current_exception();
+      }
+      std::lock_guard lock(mutex_);
+      if (++done_ == order_.size()) all_done_.notify_all();
+    }
+  }
+  // Works along until every body is done; throws the error of the first body (in input order) with one.
+  void finish() {
+    work();
+    std::unique_lock lock(mutex_);
+    all_done_.wait(lock, [&] { return done_ == order_.size(); });
+    for (const auto& e : crossing_)
+      if (e) std::rethrow_exception(e);
+  }
+  // Per body, its error; complete once both threads have stopped working.
+  const std::vector<std::exception_ptr>& crossing() const { return crossing_; }
+
+ private:
+  const std::vector<Body>& bodies_;
+  const std::vector<std::size_t> order_;
+  std::vector<std::exception_ptr> crossing_;
+  std::atomic<std::size_t> next_{0};
+  std::size_t done_ = 0;
+  std::mutex mutex_;
+  std::condition_variable all_done_;
+};
+
 // Validates several bodies and puts the union of each set that meets in its place. Topology first
 // (the union takes only closed manifold meshes). The union's corefinement runs on one thread: with
 // two and bodies whose boxes meet, the self-intersection tests run beside it on the other, and the
-// union waits for them where it must (see union_intersecting_bodies). Warnings and errors come as
+// union waits for them where it must, helping (see SharedChecks, union_intersecting_bodies). Warnings and errors come as
 // if the tests had run first: the inputs', body by body, then the union's. Casting set: 0.05 s of
 // tests hidden under a 0.2 s corefinement.
 void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& reporter, int threads) {
@@ -315,34 +358,20 @@ void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& report
     if (!beside) {
       r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning, threads);
     } else {
-      std::vector<std::exception_ptr> crossing(r.bodies.size());
-      std::promise<void> passed;
-      const std::shared_future<void> inputs = passed.get_future().share();
+      SharedChecks checks(r.bodies);
       std::vector<std::string> warnings;
       std::exception_ptr union_error;
-      const auto check_inputs = [&] {
-        for (std::size_t i = 0; i < r.bodies.size(); ++i) {
-          try {
-            geometry::check_self_intersections(r.bodies[i], nullptr, 1);
-          } catch (...) {
-            crossing[i] = std::current_exception();
-            passed.set_exception(crossing[i]);
-            return;
-          }
-        }
-        passed.set_value();
-      };
       const auto unite = [&] {
         try {
           r.unions = geometry::union_intersecting_bodies(r.bodies, [&](const std::string& w) { warnings.push_back(w); }, threads,
-                                                         [&] { inputs.get(); });
+                                                         [&] { checks.finish(); });
         } catch (...) {
           union_error = std::current_exception();
         }
       };
-      run_beside(threads, unite, check_inputs);
+      run_beside(threads, unite, [&] { checks.work(); });
       report_in_order(topology, reporter.warning, [&](std::size_t i) {
-        if (crossing[i]) std::rethrow_exception(crossing[i]);
+        if (const auto& e = checks.crossing()[i]) std::rethrow_exception(e);
       });
       if (union_error) std::rethrow_exception(union_error);
       if (reporter.warning)
