@@ -351,7 +351,8 @@ void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& report
     topology = check_topologies(r.bodies, all_of(r.bodies.size()), r.checks, threads);
     beside = threads > 1 && std::none_of(topology.begin(), topology.end(), [](const Outcome& o) { return bool(o.error); }) &&
              any_boxes_meet(r.bodies);
-    if (!beside) report_in_order(topology, reporter.warning, [&](std::size_t i) { geometry::check_self_intersections(r.bodies[i], nullptr, threads); });
+    if (!beside)
+      report_in_order(topology, reporter.warning, [&](std::size_t i) { geometry::check_self_intersections(r.bodies[i], nullptr, threads); });
     return 0;
   });
   clock.run("union", [&] {

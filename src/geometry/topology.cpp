@@ -315,7 +315,8 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     // the surface is closed only through a facet that encloses nothing, which cannot be meshed.
     fail(ErrorKind::BadInput, where + ": facet " + std::to_string(zero_area.front()) + " has zero area (collinear corners) and the surface "
                                   "is not closed without it (" + std::to_string(open_edges) + " open edge(s), first " +
-                                  describe_edge(m, first_open->lo, first_open->hi) + "): a T-junction patched by a sliver" + repair_advice(body, "repair the model"));
+                                  describe_edge(m, first_open->lo, first_open->hi) + "): a T-junction patched by a sliver" +
+                                  repair_advice(body, "repair the model"));
   if (open_edges)
     fail(ErrorKind::BadInput, where + ": surface is not closed: " + std::to_string(open_edges) + " edge(s) without a neighbour, first " +
                                   describe_edge(m, first_open->lo, first_open->hi) + " of " + facet(first_open->tri) +

@@ -506,7 +506,9 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     bool manifold = true;
     ExactMesh exact;
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
-    run_beside(threads, [&] { exact = union_group(group, meets_among(members), inputs_checked, method, manifold); }, [&] { inputs = sorted_input_triangles(group); });
+    run_beside(
+        threads, [&] { exact = union_group(group, meets_among(members), inputs_checked, method, manifold); },
+        [&] { inputs = sorted_input_triangles(group); });
     const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
       if (warn) {
         if (parts.size() == members.size())
