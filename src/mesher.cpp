@@ -6,13 +6,13 @@
 #include "geometry/predicates.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <functional>
-#include <atomic>
-#include <condition_variable>
 #include <mutex>
 #include <numeric>
 
@@ -263,24 +263,6 @@ std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, cons
   return checks;
 }
 
-// Whether the boxes of two of the bodies meet (else the union has nothing to corefine).
-bool any_boxes_meet(const std::vector<Body>& bodies) {
-  std::vector<std::pair<Vec3, Vec3>> boxes;
-  for (const auto& b : bodies) {
-    Vec3 lo = b.mesh.vertices.front(), hi = lo;
-    for (const auto& v : b.mesh.vertices)
-      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
-    boxes.push_back({lo, hi});
-  }
-  std::sort(boxes.begin(), boxes.end(), [](const auto& p, const auto& q) { return p.first[0] < q.first[0]; });
-  for (std::size_t i = 0; i < boxes.size(); ++i)
-    for (std::size_t j = i + 1; j < boxes.size() && boxes[j].first[0] <= boxes[i].second[0]; ++j)
-      if (boxes[j].first[1] <= boxes[i].second[1] && boxes[i].first[1] <= boxes[j].second[1] && boxes[j].first[2] <= boxes[i].second[2] &&
-          boxes[i].first[2] <= boxes[j].second[2])
-        return true;
-  return false;
-}
-
 // The union's bodies are checked like inputs, but what breaks them is the rounding of the exact
 // union (the inputs passed): the checks give them no advice to repair a model (Body::is_union),
 // this says what to do instead.
@@ -350,7 +332,7 @@ void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& report
     r.checks.assign(r.bodies.size(), {});
     topology = check_topologies(r.bodies, all_of(r.bodies.size()), r.checks, threads);
     beside = threads > 1 && std::none_of(topology.begin(), topology.end(), [](const Outcome& o) { return bool(o.error); }) &&
-             any_boxes_meet(r.bodies);
+             geometry::any_boxes_meet(r.bodies);
     if (!beside)
       report_in_order(topology, reporter.warning, [&](std::size_t i) { geometry::check_self_intersections(r.bodies[i], nullptr, threads); });
     return 0;

@@ -74,6 +74,9 @@ struct UnionReport {
   std::vector<std::int64_t> input_of;
 };
 
+// Whether the bounding boxes of two of the bodies meet (only then can the union have work to do).
+bool any_boxes_meet(const std::vector<Body>& bodies);
+
 // Replaces every set of bodies whose surfaces or volumes meet by their exact union (CGAL,
 // rounded to doubles afterwards), keeping the lowest body id; disjoint bodies stay as they are.
 // The tests whether two bodies meet run on up to `threads` threads; the corefinements one by one.

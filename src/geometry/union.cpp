@@ -421,6 +421,15 @@ std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std:
   return changed;
 }
 
+bool any_boxes_meet(const std::vector<Body>& bodies) {
+  std::vector<Bounds> bounds;
+  for (const auto& b : bodies) bounds.push_back(bounds_of(b.mesh));
+  for (std::size_t i = 0; i < bounds.size(); ++i)
+    for (std::size_t j = i + 1; j < bounds.size(); ++j)
+      if (bounds[i].meets(bounds[j])) return true;
+  return false;
+}
+
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                       int threads, const std::function<void()>& inputs_checked) {
   UnionReport report;

@@ -263,6 +263,8 @@ TEST(Union, ABodyThatOnlyTouchesTheUnionIsMeshedBesideIt) {
   ASSERT_EQ(m.bodies.size(), 2u);
   EXPECT_EQ(m.bodies[0].id, 1);
   EXPECT_EQ(m.bodies[1].id, 2);
+  EXPECT_TRUE(m.bodies[0].is_union);  // its check's errors give no advice to repair a model
+  EXPECT_FALSE(m.bodies[1].is_union);
   ASSERT_EQ(m.unions.groups.size(), 1u);
   EXPECT_EQ(m.unions.groups[0].bodies, "1+3");
   EXPECT_NEAR(m.mesh_volume, 2.08, 1e-12);
