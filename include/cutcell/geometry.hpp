@@ -37,6 +37,11 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 // collinear triangles (check_topology makes it so).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
                                                                         std::size_t max_pairs, int threads = 1);
+// Whether no mesh intersects itself among its triangles whose boxes meet the box of a triangle of
+// another mesh: what a corefinement of them needs of its operands, the faces it cuts or compares
+// (CGAL's own test of them, `throw_on_self_intersection`, took 15% of the casting set's union).
+// On one thread; the meshes as for self_intersections().
+bool free_of_crossings_near_each_other(const std::vector<const TriangleMesh*>& meshes);
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
 void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr, int threads = 1);
 

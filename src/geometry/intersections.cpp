@@ -18,6 +18,8 @@
 #include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
+#include <cmath>
+#include <iterator>
 
 namespace cutcell::geometry {
 namespace {
@@ -385,6 +387,65 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
   for (const auto& p : found) pairs.insert(pairs.end(), p.begin(), p.end());
   keep_smallest(pairs);
   return pairs;
+}
+
+namespace {
+struct BoxBounds {
+  std::array<float, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  void add(const Box& b) {
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], b.min_coord(a)), hi[a] = std::max(hi[a], b.max_coord(a));
+  }
+  bool meets(const Box& b) const {
+    for (int a = 0; a < 3; ++a)
+      if (b.max_coord(a) < lo[a] || hi[a] < b.min_coord(a)) return false;
+    return true;
+  }
+  bool meets(const BoxBounds& o) const {
+    for (int a = 0; a < 3; ++a)
+      if (o.hi[a] < lo[a] || hi[a] < o.lo[a]) return false;
+    return true;
+  }
+};
+
+// Per mesh, a flag per triangle whose box meets the box of a triangle of another mesh. Boxes of
+// triangles outside the other mesh's box are not swept.
+std::vector<std::vector<std::uint8_t>> near_other_meshes(const std::vector<const TriangleMesh*>& meshes) {
+  const Axes axes{0, 1, 2};  // the same for every mesh, so that boxes of two meshes compare
+  std::vector<std::vector<Box>> boxes(meshes.size());
+  std::vector<BoxBounds> bounds(meshes.size());
+  std::vector<std::vector<std::uint8_t>> near(meshes.size());
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    boxes[i].reserve(meshes[i]->triangles.size());
+    for (std::uint32_t t = 0; t < meshes[i]->triangles.size(); ++t) bounds[i].add(boxes[i].emplace_back(box_of(*meshes[i], t, axes)));
+    near[i].assign(meshes[i]->triangles.size(), 0);
+  }
+  const auto within = [&](std::size_t i, const BoxBounds& b) {
+    std::vector<Box> out;
+    std::copy_if(boxes[i].begin(), boxes[i].end(), std::back_inserter(out), [&](const Box& x) { return b.meets(x); });
+    return out;
+  };
+  for (std::size_t i = 0; i < meshes.size(); ++i)
+    for (std::size_t j = i + 1; j < meshes.size(); ++j) {
+      if (!bounds[i].meets(bounds[j])) continue;
+      std::vector<Box> a = within(i, bounds[j]), b = within(j, bounds[i]);
+      CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const Box& x, const Box& y) { near[i][x.info()] = near[j][y.info()] = 1; },
+                               kCutoff);
+    }
+  return near;
+}
+}  // namespace
+
+bool free_of_crossings_near_each_other(const std::vector<const TriangleMesh*>& meshes) {
+  const auto near = near_other_meshes(meshes);
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    // The near triangles alone, on the mesh's vertices: the pairs tested are those among them.
+    TriangleMesh part;
+    part.vertices = meshes[i]->vertices;
+    for (std::size_t t = 0; t < near[i].size(); ++t)
+      if (near[i][t]) part.triangles.push_back(meshes[i]->triangles[t]);
+    if (!self_intersections(part, nullptr, 1).empty()) return false;
+  }
+  return true;
 }
 
 void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed, int threads) {

@@ -254,6 +254,16 @@ ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std:
 // earlier part, so the order is fixed by the input.
 ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets, const std::function<void()>& inputs_checked, std::string& method,
                       bool& manifold) {
+  // Inputs not yet checked for self-intersections (see union_intersecting_bodies): the
+  // corefinements rely on the faces they cut or compare being free of them. Tested here, on the
+  // triangles near other bodies, unless one crosses another there: then CGAL tests them (and
+  // throws) itself, which took 15% of the casting set's union.
+  bool near_checked = !inputs_checked;
+  if (inputs_checked) {
+    std::vector<const TriangleMesh*> meshes;
+    for (const Body* b : group) meshes.push_back(&b->mesh);
+    near_checked = free_of_crossings_near_each_other(meshes);
+  }
   try {
     struct Part {
       std::size_t triangles, order;
@@ -296,9 +306,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
         // every face of both (casting set: the corefinement 0.22 -> 0.19 s, the same union).
         std::optional<ExactMesh> before;  // b as it was, should the pair have to wait
         if (parts.size() > 2) before = b.mesh;
-        // Inputs not yet checked for self-intersections (see union_intersecting_bodies): CGAL checks
-        // the triangles where they meet, which its corefinement relies on.
-        const auto guard = CGAL::parameters::throw_on_self_intersection(bool(inputs_checked));
+        const auto guard = CGAL::parameters::throw_on_self_intersection(!near_checked);
         if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, b.mesh, guard)) throw std::runtime_error("non-manifold result");
         b.mesh.collect_garbage();
         if (before && has_pinched_vertex(b.mesh)) {

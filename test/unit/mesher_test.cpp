@@ -423,6 +423,19 @@ TEST(Validation, SelfIntersectionIsAnError) {
   }
 }
 
+// The union's own test of its inputs (see union_group): crossings among the triangles near another
+// body are found, crossings elsewhere are not its business (the full tests beside it find them).
+TEST(Validation, CrossingsNearOtherBodiesAreFound) {
+  const auto far_crossing = merged(box({0, 5, 0}, {1, 6, 1}), box({0.5, 5.5, 0.5}, {1.5, 6.5, 1.5}));
+  const auto a = merged(box({0, 0, 0}, {1, 1, 1}), far_crossing);
+  const auto near_cube = box({0.5, 0.3, 0.3}, {2, 0.7, 0.7}), near_crossing = box({0.9, 5.4, 0.6}, {2, 5.6, 0.9});
+  EXPECT_TRUE(geometry::free_of_crossings_near_each_other({&a, &near_cube}));
+  EXPECT_FALSE(geometry::free_of_crossings_near_each_other({&a, &near_crossing}));
+  EXPECT_FALSE(geometry::free_of_crossings_near_each_other({&near_crossing, &a}));  // either order
+  const auto clean = box({0, 0, 0}, {1, 1, 1});
+  EXPECT_TRUE(geometry::free_of_crossings_near_each_other({&clean, &near_cube}));
+}
+
 // The first error's message ("no error" if none) and the warnings of meshing `bodies`.
 struct Reported {
   std::string error = "no error";
