@@ -39,7 +39,7 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
                                                                         std::size_t max_pairs, int threads = 1);
 // Whether no mesh intersects itself among its triangles whose boxes meet the box of a triangle of
 // another mesh: what a corefinement of them needs of its operands, the faces it cuts or compares
-// (CGAL's own test of them, `throw_on_self_intersection`, took 15% of the casting set's union).
+// (CGAL's own test of them, `throw_on_self_intersection`, took 15% of the casting set's corefinement).
 // On one thread; the meshes as for self_intersections().
 bool free_of_crossings_near_each_other(const std::vector<const TriangleMesh*>& meshes);
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.

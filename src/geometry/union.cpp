@@ -257,7 +257,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets,
   // Inputs not yet checked for self-intersections (see union_intersecting_bodies): the
   // corefinements rely on the faces they cut or compare being free of them. Tested here, on the
   // triangles near other bodies, unless one crosses another there: then CGAL tests them (and
-  // throws) itself, which took 15% of the casting set's union.
+  // throws) itself, which took 15% of the casting set's corefinement.
   bool near_checked = !inputs_checked;
   if (inputs_checked) {
     std::vector<const TriangleMesh*> meshes;

@@ -158,7 +158,7 @@ TEST(SelfIntersections, FlatFansAsCgal) {
   // once (from 200 to 370 degrees): not a closed cycle round the centre.
   TriangleMesh open;
   open.vertices.push_back({0, 0, 0.25});
-  for (const auto [degrees, radius] : {std::pair{0.0, 1.0}, {120.0, 1.0}, {240.0, 1.0}, {200.0, 0.8}, {10.0, 0.9}})
+  for (const auto& [degrees, radius] : {std::pair{0.0, 1.0}, {120.0, 1.0}, {240.0, 1.0}, {200.0, 0.8}, {10.0, 0.9}})
     open.vertices.push_back({radius * std::cos(degrees * M_PI / 180), radius * std::sin(degrees * M_PI / 180), 0.25});
   open.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 4, 5}};
   open.facet = {1, 2, 3};

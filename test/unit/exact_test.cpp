@@ -90,7 +90,9 @@ TEST(Exact, LoopInsideAFaceGivesTheLoopArea) {
   double section = 0;  // area of the equator polygon of the UV sphere (16 segments, radius 0.05)
   section = 0.5 * 16 * 0.05 * 0.05 * std::sin(2 * std::numbers::pi / 16);
   for (const auto& f : io::merged_fractions(r))
-    if (f.cell == r.grid.cell_id(1, 1, 1)) EXPECT_NEAR(f.af[4] * 0.25, section, 1e-15);
+    if (f.cell == r.grid.cell_id(1, 1, 1)) {
+      EXPECT_NEAR(f.af[4] * 0.25, section, 1e-15);
+    }
 }
 
 TEST(Exact, UnionCasesVerify) {
