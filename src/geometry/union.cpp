@@ -242,10 +242,17 @@ std::vector<std::vector<std::size_t>> disjoint_classes(const std::vector<const B
   return classes;
 }
 
+// The members as one mesh, built at once: appending each body's mesh to the others' copied every
+// face again.
 ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std::size_t>& members) {
-  ExactMesh sm;
-  for (const std::size_t b : members) sm += to_exact(group[b]->mesh);
-  return sm;
+  TriangleMesh all;
+  for (const std::size_t b : members) {
+    const TriangleMesh& m = group[b]->mesh;
+    const auto offset = std::uint32_t(all.vertices.size());
+    all.vertices.insert(all.vertices.end(), m.vertices.begin(), m.vertices.end());
+    for (const Tri& t : m.triangles) all.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  }
+  return to_exact(all);
 }
 
 // Unions the classes pairwise, the two smallest first (Huffman's order): a corefinement costs
