@@ -37,11 +37,20 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 // collinear triangles (check_topology makes it so).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
                                                                         std::size_t max_pairs, int threads = 1);
-// Whether no mesh intersects itself among its triangles whose boxes meet the box of a triangle of
-// another mesh: what a corefinement of them needs of its operands, the faces it cuts or compares
-// (CGAL's own test of them, `throw_on_self_intersection`, took 15% of the casting set's corefinement).
-// On one thread; the meshes as for self_intersections().
-bool free_of_crossings_near_each_other(const std::vector<const TriangleMesh*>& meshes);
+// For each pair of meshes (indices into `meshes`), whether a triangle of one meets (touches or
+// crosses) a triangle of the other, exactly; and per mesh, a flag per triangle whose box meets the
+// box of a triangle of the other mesh of one of the pairs (what a corefinement of them cuts or
+// compares). On one thread.
+struct SurfaceContacts {
+  std::vector<std::uint8_t> meet;               // per pair
+  std::vector<std::vector<std::uint8_t>> near;  // per mesh, per triangle
+};
+SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& pairs);
+// Whether no two of the flagged triangles of `mesh` intersect (by the rules of self_intersections,
+// whose requirements hold): the test a corefinement needs of the triangles near the other operand
+// (CGAL's own, `throw_on_self_intersection`, took 15% of the casting set's corefinement). On one
+// thread.
+bool free_of_crossings_among(const TriangleMesh& mesh, const std::vector<std::uint8_t>& flagged);
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
 void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr, int threads = 1);
 

@@ -238,6 +238,12 @@ std::vector<std::uint8_t> disjoint_flat_angles(const TriangleMesh& m, const std:
   return disjoint;
 }
 
+// Whether two triangles meet (touch or cross), exactly.
+bool exact_triangles_meet(const std::array<const Vec3*, 3>& a, const std::array<const Vec3*, 3>& b) {
+  using T = detail::Kernel::Triangle_3;
+  return CGAL::do_intersect(T(point(*a[0]), point(*a[1]), point(*a[2])), T(point(*b[0]), point(*b[1]), point(*b[2])));
+}
+
 // The planes and projections of all triangles are computed once: a triangle of the union's cut
 // faces is in hundreds of pairs (3.3 million pairs for 18,000 triangles on the casting set).
 class PairTest {
@@ -276,11 +282,6 @@ class PairTest {
 
  private:
   const Vec3& at(std::uint32_t v) const { return m_.vertices[v]; }
-
-  static bool exact_triangles_meet(const std::array<const Vec3*, 3>& a, const std::array<const Vec3*, 3>& b) {
-    using T = detail::Kernel::Triangle_3;
-    return CGAL::do_intersect(T(point(*a[0]), point(*a[1]), point(*a[2])), T(point(*b[0]), point(*b[1]), point(*b[2])));
-  }
 
   // CGAL's rule for a shared corner: an intersection iff the edge opposite it in one triangle
   // meets the other triangle.
@@ -407,45 +408,51 @@ struct BoxBounds {
   }
 };
 
-// Per mesh, a flag per triangle whose box meets the box of a triangle of another mesh. Boxes of
-// triangles outside the other mesh's box are not swept.
-std::vector<std::vector<std::uint8_t>> near_other_meshes(const std::vector<const TriangleMesh*>& meshes) {
+}  // namespace
+
+SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& pairs) {
   const Axes axes{0, 1, 2};  // the same for every mesh, so that boxes of two meshes compare
   std::vector<std::vector<Box>> boxes(meshes.size());
   std::vector<BoxBounds> bounds(meshes.size());
-  std::vector<std::vector<std::uint8_t>> near(meshes.size());
-  for (std::size_t i = 0; i < meshes.size(); ++i) {
-    boxes[i].reserve(meshes[i]->triangles.size());
-    for (std::uint32_t t = 0; t < meshes[i]->triangles.size(); ++t) bounds[i].add(boxes[i].emplace_back(box_of(*meshes[i], t, axes)));
-    near[i].assign(meshes[i]->triangles.size(), 0);
-  }
+  SurfaceContacts out;
+  out.meet.assign(pairs.size(), 0);
+  out.near.resize(meshes.size());
+  for (std::size_t i = 0; i < meshes.size(); ++i) out.near[i].assign(meshes[i]->triangles.size(), 0);
+  for (const auto& [i, j] : pairs)
+    for (const auto m : {i, j})
+      if (boxes[m].empty() && !meshes[m]->triangles.empty()) {
+        boxes[m].reserve(meshes[m]->triangles.size());
+        for (std::uint32_t t = 0; t < meshes[m]->triangles.size(); ++t) bounds[m].add(boxes[m].emplace_back(box_of(*meshes[m], t, axes)));
+      }
+  // Boxes of triangles outside the other mesh's box are not swept.
   const auto within = [&](std::size_t i, const BoxBounds& b) {
-    std::vector<Box> out;
-    std::copy_if(boxes[i].begin(), boxes[i].end(), std::back_inserter(out), [&](const Box& x) { return b.meets(x); });
-    return out;
+    std::vector<Box> in;
+    std::copy_if(boxes[i].begin(), boxes[i].end(), std::back_inserter(in), [&](const Box& x) { return b.meets(x); });
+    return in;
   };
-  for (std::size_t i = 0; i < meshes.size(); ++i)
-    for (std::size_t j = i + 1; j < meshes.size(); ++j) {
-      if (!bounds[i].meets(bounds[j])) continue;
-      std::vector<Box> a = within(i, bounds[j]), b = within(j, bounds[i]);
-      CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const Box& x, const Box& y) { near[i][x.info()] = near[j][y.info()] = 1; },
-                               kCutoff);
-    }
-  return near;
-}
-}  // namespace
-
-bool free_of_crossings_near_each_other(const std::vector<const TriangleMesh*>& meshes) {
-  const auto near = near_other_meshes(meshes);
-  for (std::size_t i = 0; i < meshes.size(); ++i) {
-    // The near triangles alone, on the mesh's vertices: the pairs tested are those among them.
-    TriangleMesh part;
-    part.vertices = meshes[i]->vertices;
-    for (std::size_t t = 0; t < near[i].size(); ++t)
-      if (near[i][t]) part.triangles.push_back(meshes[i]->triangles[t]);
-    if (!self_intersections(part, nullptr, 1).empty()) return false;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const auto [i, j] = pairs[k];
+    if (!bounds[i].meets(bounds[j])) continue;
+    std::vector<Box> a = within(i, bounds[j]), b = within(j, bounds[i]);
+    const TriangleMesh &mi = *meshes[i], &mj = *meshes[j];
+    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const Box& x, const Box& y) {
+      out.near[i][x.info()] = out.near[j][y.info()] = 1;
+      if (out.meet[k]) return;
+      const Tri &s = mi.triangles[x.info()], &t = mj.triangles[y.info()];
+      out.meet[k] = exact_triangles_meet({&mi.vertices[s[0]], &mi.vertices[s[1]], &mi.vertices[s[2]]},
+                                         {&mj.vertices[t[0]], &mj.vertices[t[1]], &mj.vertices[t[2]]});
+    }, kCutoff);
   }
-  return true;
+  return out;
+}
+
+bool free_of_crossings_among(const TriangleMesh& mesh, const std::vector<std::uint8_t>& flagged) {
+  // The flagged triangles alone, on the mesh's vertices: the pairs tested are those among them.
+  TriangleMesh part;
+  part.vertices = mesh.vertices;
+  for (std::size_t t = 0; t < flagged.size(); ++t)
+    if (flagged[t]) part.triangles.push_back(mesh.triangles[t]);
+  return self_intersections(part, nullptr, 1).empty();
 }
 
 void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed, int threads) {

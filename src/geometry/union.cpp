@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <map>
 #include <cmath>
 #include <cstdio>
 #include <numeric>
@@ -54,36 +55,67 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   return x;
 }
 
-// The mesh with a copy of each vertex where two or more fans of triangles meet at a point only (a
-// pinched body, such as two cubes sharing a corner, which check_topology accepts) for each fan
-// but its first, so that a halfedge mesh can hold it; `first` gets the first such vertex.
-TriangleMesh with_fans_apart(const TriangleMesh& m, std::optional<std::uint32_t>& first) {
-  std::vector<std::vector<std::pair<std::uint32_t, int>>> around(m.vertices.size());  // (triangle, corner)
-  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
-    for (int c = 0; c < 3; ++c) around[m.triangles[t][c]].push_back({t, c});
-  TriangleMesh out = m;
-  first.reset();
-  for (std::uint32_t v = 0; v < around.size(); ++v) {
-    const auto& at = around[v];
-    std::vector<std::uint32_t> parent(at.size());
+// Per corner of `m` (3t + c), the number of its fan of triangles round its vertex, in the order of
+// the fans' first corners: a vertex with a fan 1 is where two or more fans meet at a point only (a
+// pinched body, such as two cubes sharing a corner, which check_topology accepts).
+std::vector<std::uint32_t> fans_of_corners(const TriangleMesh& m) {
+  const std::size_t n = m.vertices.size();
+  std::vector<std::uint32_t> start(n + 1, 0), corners(3 * m.triangles.size()), fan(corners.size(), 0);
+  for (const Tri& t : m.triangles)
+    for (const auto v : t) ++start[v + 1];
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t k = 0; k < corners.size(); ++k) corners[fill[m.triangles[k / 3][k % 3]]++] = k;  // in triangle order
+  }
+  std::vector<std::uint32_t> parent, number;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> neighbours;  // (other end of an edge at v, index among v's corners)
+  for (std::size_t v = 0; v < n; ++v) {
+    const std::uint32_t first = start[v], count = start[v + 1] - first;
+    parent.resize(count);
     std::iota(parent.begin(), parent.end(), 0u);
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> neighbours;  // (other end of an edge at v, index in at)
-    for (std::uint32_t k = 0; k < at.size(); ++k)
-      for (int d = 1; d <= 2; ++d) neighbours.push_back({m.triangles[at[k].first][(at[k].second + d) % 3], k});
+    neighbours.clear();
+    for (std::uint32_t i = 0; i < count; ++i) {
+      const std::uint32_t k = corners[first + i];
+      for (int d = 1; d <= 2; ++d) neighbours.push_back({m.triangles[k / 3][(k % 3 + d) % 3], i});
+    }
     std::sort(neighbours.begin(), neighbours.end());
     for (std::size_t i = 1; i < neighbours.size(); ++i)
       if (neighbours[i].first == neighbours[i - 1].first) parent[find_root(parent, neighbours[i].second)] = find_root(parent, neighbours[i - 1].second);
-    std::vector<std::uint32_t> copy(at.size(), UINT32_MAX);  // per fan (by its root): its vertex
-    if (!at.empty()) copy[find_root(parent, 0)] = v;
-    for (std::uint32_t k = 0; k < at.size(); ++k) {
-      const std::uint32_t r = find_root(parent, k);
-      if (copy[r] == UINT32_MAX) {
-        copy[r] = std::uint32_t(out.vertices.size());
-        out.vertices.push_back(m.vertices[v]);
-        if (!first) first = v;
-      }
-      out.triangles[at[k].first][at[k].second] = copy[r];
+    number.assign(count, UINT32_MAX);  // per fan (by its root)
+    std::uint32_t fans = 0;
+    for (std::uint32_t i = 0; i < count; ++i) {
+      std::uint32_t& f = number[find_root(parent, i)];
+      if (f == UINT32_MAX) f = fans++;
+      fan[corners[first + i]] = f;
     }
+  }
+  return fan;
+}
+
+// The first vertex where two or more fans of triangles meet at a point only, if any.
+std::optional<std::uint32_t> first_pinched_vertex(const TriangleMesh& m) {
+  const auto fan = fans_of_corners(m);
+  std::optional<std::uint32_t> first;
+  for (std::size_t k = 0; k < fan.size(); ++k)
+    if (fan[k] > 0 && (!first || m.triangles[k / 3][k % 3] < *first)) first = m.triangles[k / 3][k % 3];
+  return first;
+}
+
+// The mesh with a copy of each pinched vertex for each fan but its first, so that a halfedge mesh
+// can hold it.
+TriangleMesh with_fans_apart(const TriangleMesh& m) {
+  const auto fan = fans_of_corners(m);
+  TriangleMesh out = m;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> copy;  // (vertex, fan) -> its copy
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> order;  // (vertex, corner) of the corners in a later fan
+  for (std::uint32_t k = 0; k < fan.size(); ++k)
+    if (fan[k] > 0) order.push_back({m.triangles[k / 3][k % 3], k});
+  std::sort(order.begin(), order.end());
+  for (const auto& [v, k] : order) {
+    const auto [it, added] = copy.try_emplace({v, fan[k]}, std::uint32_t(out.vertices.size()));
+    if (added) out.vertices.push_back(m.vertices[v]);
+    out.triangles[k / 3][k % 3] = it->second;
   }
   return out;
 }
@@ -259,18 +291,15 @@ ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std:
 // about the size of both inputs whether or not they meet, so the large ones should take part in as
 // few as possible. Two parts none of whose bodies meet are joined without one. Ties go to the
 // earlier part, so the order is fixed by the input.
-ExactMesh union_group(const std::vector<const Body*>& group, const Meets& meets, const std::function<void()>& inputs_checked, std::string& method,
-                      bool& manifold) {
+// `near`: per body of the group, its triangles near another body (see surface_contacts).
+ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<const std::vector<std::uint8_t>*>& near, const Meets& meets,
+                      const std::function<void()>& inputs_checked, std::string& method, bool& manifold) {
   // Inputs not yet checked for self-intersections (see union_intersecting_bodies): the
-  // corefinements rely on the faces they cut or compare being free of them. Tested here, on the
-  // triangles near other bodies, unless one crosses another there: then CGAL tests them (and
-  // throws) itself, which took 15% of the casting set's corefinement.
-  bool near_checked = !inputs_checked;
-  if (inputs_checked) {
-    std::vector<const TriangleMesh*> meshes;
-    for (const Body* b : group) meshes.push_back(&b->mesh);
-    near_checked = free_of_crossings_near_each_other(meshes);
-  }
+  // corefinements rely on the faces they cut or compare being free of them, which are input
+  // triangles near another body or pieces of them. Tested here, unless one crosses another there:
+  // then CGAL tests them (and throws) itself, which took 15% of the casting set's corefinement.
+  bool near_checked = true;
+  for (std::size_t b = 0; b < group.size() && inputs_checked && near_checked; ++b) near_checked = free_of_crossings_among(group[b]->mesh, *near[b]);
   try {
     struct Part {
       std::size_t triangles, order;
@@ -449,27 +478,38 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
                                       int threads, const std::function<void()>& inputs_checked) {
   UnionReport report;
   if (bodies.size() < 2) return report;
-  std::vector<detail::SurfaceMesh> meshes(bodies.size());
   std::vector<Bounds> bounds(bodies.size());
-  std::vector<std::optional<std::uint32_t>> pinch(bodies.size());  // see with_fans_apart
-  for (std::size_t i = 0; i < bodies.size(); ++i) {
-    meshes[i] = detail::to_surface_mesh(bodies[i].mesh);
-    // A halfedge mesh drops the faces of a pinched body that it cannot hold: the test whether the
-    // body meets others runs on a copy with its fans apart (CGAL's precondition that the mesh is
-    // closed failed otherwise), but no union can take it (see unite).
-    if (meshes[i].number_of_faces() != bodies[i].mesh.triangles.size())
-      meshes[i] = detail::to_surface_mesh(with_fans_apart(bodies[i].mesh, pinch[i]));
-    bounds[i] = bounds_of(bodies[i].mesh);
-  }
+  for (std::size_t i = 0; i < bodies.size(); ++i) bounds[i] = bounds_of(bodies[i].mesh);
   // Only bodies whose boxes meet can meet.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
   for (std::uint32_t i = 0; i < bodies.size(); ++i)
     for (std::uint32_t j = i + 1; j < bodies.size(); ++j)
       if (bounds[i].meets(bounds[j])) pairs.push_back({i, j});
-  std::vector<std::uint8_t> meet(pairs.size());
-  parallel_for(pairs.size(), threads, [&](std::size_t k) {
-    meet[k] = PMP::do_intersect(meshes[pairs[k].first], meshes[pairs[k].second], CGAL::parameters::do_overlap_test_of_bounded_sides(true),
-                                CGAL::parameters::do_overlap_test_of_bounded_sides(true));
+  std::vector<const TriangleMesh*> inputs(bodies.size());
+  for (std::size_t i = 0; i < bodies.size(); ++i) inputs[i] = &bodies[i].mesh;
+  // Surfaces that meet, by our own test on the triangles near each other (CGAL's do_intersect on
+  // halfedge meshes of every body took 20-45 ms on the casting set); where they do not, one body
+  // may hold the other: CGAL's test of the bounded sides decides, on halfedge meshes of the two.
+  SurfaceContacts contacts = surface_contacts(inputs, pairs);
+  std::vector<std::uint8_t> meet = contacts.meet;
+  std::vector<std::size_t> apart;
+  std::vector<std::optional<detail::SurfaceMesh>> meshes(bodies.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k)
+    if (!meet[k]) {
+      apart.push_back(k);
+      for (const auto i : {pairs[k].first, pairs[k].second})
+        if (!meshes[i]) {
+          // A halfedge mesh drops the faces of a pinched body that it cannot hold: the test runs on
+          // a copy with its fans apart (CGAL's precondition that the mesh is closed failed
+          // otherwise), but no union can take it (see unite).
+          meshes[i] = detail::to_surface_mesh(bodies[i].mesh);
+          if (meshes[i]->number_of_faces() != bodies[i].mesh.triangles.size()) meshes[i] = detail::to_surface_mesh(with_fans_apart(bodies[i].mesh));
+        }
+    }
+  parallel_for(apart.size(), threads, [&](std::size_t a) {
+    const auto [i, j] = pairs[apart[a]];
+    meet[apart[a]] = PMP::do_intersect(*meshes[i], *meshes[j], CGAL::parameters::do_overlap_test_of_bounded_sides(true),
+                                       CGAL::parameters::do_overlap_test_of_bounded_sides(true));
   });
   std::vector<std::pair<std::uint32_t, std::uint32_t>> meeting;  // sorted, as `pairs` is
   for (std::size_t k = 0; k < pairs.size(); ++k)
@@ -480,6 +520,11 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
       for (std::size_t j = i + 1; j < members.size(); ++j)
         meets[i][j] = meets[j][i] = std::binary_search(meeting.begin(), meeting.end(), std::pair(std::min(members[i], members[j]), std::max(members[i], members[j])));
     return meets;
+  };
+  const auto near_of = [&](const std::vector<std::uint32_t>& members) {
+    std::vector<const std::vector<std::uint8_t>*> near;
+    for (const auto i : members) near.push_back(&contacts.near[i]);
+    return near;
   };
   const auto group_of = [&](const std::vector<std::uint32_t>& members) {
     std::vector<const Body*> group;
@@ -521,8 +566,8 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     // Neither a corefinement nor a Nef polyhedron takes a pinched body (the first would get one
     // with faces missing; with its fans apart, two vertices at one point, CGAL's Nef asserts).
     for (const auto i : members)
-      if (pinch[i])
-        fail(ErrorKind::Geometry, bodies[i].source + ": pinched at (" + format_point(bodies[i].mesh.vertices[*pinch[i]]) +
+      if (const auto pinch = first_pinched_vertex(bodies[i].mesh))
+        fail(ErrorKind::Geometry, bodies[i].source + ": pinched at (" + format_point(bodies[i].mesh.vertices[*pinch]) +
                                       "): two fans of facets meet there at a point only; such a body is meshed on its own, but the union "
                                       "with bodies " + ids_of(group) + " cannot take it: make its parts separate bodies (files or "
                                       "solids), or move them apart");
@@ -531,7 +576,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     ExactMesh exact;
     std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
     run_beside(
-        threads, [&] { exact = union_group(group, meets_among(members), inputs_checked, method, manifold); },
+        threads, [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, method, manifold); },
         [&] { inputs = sorted_input_triangles(group); });
     const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
       if (warn) {

@@ -159,13 +159,18 @@ TEST(Union, TwoOverlappingSpheresConserveTheUnionVolume) {
   expect_consistent(r);
 }
 
-TEST(Union, TouchingCubesAreJoined) {
-  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(box({1, 0, 0}, {2, 1, 1}), 2, "b")};
-  const auto r = mesh_bodies(bodies, cells_grid(8000), silent());
+// Bodies a and b meshed as one body of the given volume.
+void expect_joined(const TriangleMesh& a, const TriangleMesh& b, double volume) {
+  const auto r = mesh_bodies({make_body(a, 1, "a"), make_body(b, 2, "b")}, cells_grid(8000), silent());
   ASSERT_EQ(r.bodies.size(), 1u);
-  EXPECT_NEAR(r.mesh_volume, 2.0, 1e-12);
+  EXPECT_NEAR(r.mesh_volume, volume, 1e-12);
   expect_consistent(r);
 }
+
+TEST(Union, TouchingCubesAreJoined) { expect_joined(box({0, 0, 0}, {1, 1, 1}), box({1, 0, 0}, {2, 1, 1}), 2.0); }
+
+// No surfaces meet: CGAL's test of the bounded sides finds the inner body (see surface_contacts).
+TEST(Union, ABodyInsideAnotherIsTheirUnion) { expect_joined(box({0, 0, 0}, {1, 1, 1}), box({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}), 1.0); }
 
 // Their union would be non-manifold along the shared edge and adds no volume: meshed side by side.
 TEST(Union, BodiesTouchingAlongAnEdgeStaySeparate) {
@@ -429,11 +434,25 @@ TEST(Validation, CrossingsNearOtherBodiesAreFound) {
   const auto far_crossing = merged(box({0, 5, 0}, {1, 6, 1}), box({0.5, 5.5, 0.5}, {1.5, 6.5, 1.5}));
   const auto a = merged(box({0, 0, 0}, {1, 1, 1}), far_crossing);
   const auto near_cube = box({0.5, 0.3, 0.3}, {2, 0.7, 0.7}), near_crossing = box({0.9, 5.4, 0.6}, {2, 5.6, 0.9});
-  EXPECT_TRUE(geometry::free_of_crossings_near_each_other({&a, &near_cube}));
-  EXPECT_FALSE(geometry::free_of_crossings_near_each_other({&a, &near_crossing}));
-  EXPECT_FALSE(geometry::free_of_crossings_near_each_other({&near_crossing, &a}));  // either order
   const auto clean = box({0, 0, 0}, {1, 1, 1});
-  EXPECT_TRUE(geometry::free_of_crossings_near_each_other({&clean, &near_cube}));
+  const std::vector<const TriangleMesh*> meshes{&a, &near_cube, &near_crossing, &clean};
+  const auto contacts = geometry::surface_contacts(meshes, {{0, 1}});
+  EXPECT_TRUE(geometry::free_of_crossings_among(a, contacts.near[0]));
+  EXPECT_FALSE(geometry::free_of_crossings_among(a, geometry::surface_contacts(meshes, {{0, 2}}).near[0]));
+  EXPECT_FALSE(geometry::free_of_crossings_among(a, geometry::surface_contacts(meshes, {{2, 0}}).near[0]));  // either order
+  EXPECT_TRUE(geometry::free_of_crossings_among(clean, geometry::surface_contacts(meshes, {{3, 1}}).near[3]));
+  EXPECT_TRUE(std::all_of(contacts.near[2].begin(), contacts.near[2].end(), [](auto f) { return f == 0; })) << "not in a pair";
+}
+
+// Whether the surfaces of two bodies meet: crossing, touching at a face, an edge or a corner, apart,
+// or one inside the other (which surfaces do not tell: the union asks CGAL, see the test below).
+TEST(Union, SurfacesThatMeetAreFound) {
+  const auto a = box({0, 0, 0}, {1, 1, 1});
+  const std::vector<TriangleMesh> others{box({0.5, 0.5, 0.5}, {2, 2, 2}), box({1, 0.2, 0.2}, {2, 0.8, 0.8}), box({1, 1, 0}, {2, 2, 1}),
+                                         box({1, 1, 1}, {2, 2, 2}),       box({1.0000001, 0, 0}, {2, 1, 1}), box({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75})};
+  const std::vector<int> expected{1, 1, 1, 1, 0, 0};
+  for (std::size_t k = 0; k < others.size(); ++k)
+    EXPECT_EQ(geometry::surface_contacts({&a, &others[k]}, {{0, 1}}).meet[0], expected[k]) << "body " << k;
 }
 
 // The first error's message ("no error" if none) and the warnings of meshing `bodies`.
