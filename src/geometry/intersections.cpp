@@ -393,10 +393,12 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
 namespace {
 struct BoxBounds {
   std::array<float, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  void add(const Box& b) {
+  template <class B>
+  void add(const B& b) {
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], b.min_coord(a)), hi[a] = std::max(hi[a], b.max_coord(a));
   }
-  bool meets(const Box& b) const {
+  template <class B>
+  bool meets(const B& b) const {
     for (int a = 0; a < 3; ++a)
       if (b.max_coord(a) < lo[a] || hi[a] < b.min_coord(a)) return false;
     return true;
@@ -408,12 +410,27 @@ struct BoxBounds {
   }
 };
 
+// A triangle's box with an id unique among all the meshes' boxes: CGAL's box intersection skips a
+// pair whose ids are equal (it takes them for the same box) even between two sequences.
+class TaggedBox : public CGAL::Box_intersection_d::Box_d<float, 3, CGAL::Box_intersection_d::ID_NONE> {
+ public:
+  using ID = std::size_t;
+  TaggedBox(const Box& b, std::size_t id) : Box_d(b), id_(id), t_(b.info()) {}
+  ID id() const { return id_; }
+  std::uint32_t info() const { return t_; }
+
+ private:
+  std::size_t id_;
+  std::uint32_t t_;
+};
+
 }  // namespace
 
 SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& pairs) {
   const Axes axes{0, 1, 2};  // the same for every mesh, so that boxes of two meshes compare
-  std::vector<std::vector<Box>> boxes(meshes.size());
+  std::vector<std::vector<TaggedBox>> boxes(meshes.size());
   std::vector<BoxBounds> bounds(meshes.size());
+  std::size_t next_id = 0;
   SurfaceContacts out;
   out.meet.assign(pairs.size(), 0);
   out.near.resize(meshes.size());
@@ -422,20 +439,24 @@ SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes,
     for (const auto m : {i, j})
       if (boxes[m].empty() && !meshes[m]->triangles.empty()) {
         boxes[m].reserve(meshes[m]->triangles.size());
-        for (std::uint32_t t = 0; t < meshes[m]->triangles.size(); ++t) bounds[m].add(boxes[m].emplace_back(box_of(*meshes[m], t, axes)));
+        for (std::uint32_t t = 0; t < meshes[m]->triangles.size(); ++t) {
+          const Box b = box_of(*meshes[m], t, axes);
+          bounds[m].add(b);
+          boxes[m].emplace_back(b, next_id++);
+        }
       }
   // Boxes of triangles outside the other mesh's box are not swept.
   const auto within = [&](std::size_t i, const BoxBounds& b) {
-    std::vector<Box> in;
-    std::copy_if(boxes[i].begin(), boxes[i].end(), std::back_inserter(in), [&](const Box& x) { return b.meets(x); });
+    std::vector<TaggedBox> in;
+    std::copy_if(boxes[i].begin(), boxes[i].end(), std::back_inserter(in), [&](const TaggedBox& x) { return b.meets(x); });
     return in;
   };
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const auto [i, j] = pairs[k];
     if (!bounds[i].meets(bounds[j])) continue;
-    std::vector<Box> a = within(i, bounds[j]), b = within(j, bounds[i]);
+    std::vector<TaggedBox> a = within(i, bounds[j]), b = within(j, bounds[i]);
     const TriangleMesh &mi = *meshes[i], &mj = *meshes[j];
-    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const Box& x, const Box& y) {
+    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const TaggedBox& x, const TaggedBox& y) {
       out.near[i][x.info()] = out.near[j][y.info()] = 1;
       if (out.meet[k]) return;
       const Tri &s = mi.triangles[x.info()], &t = mj.triangles[y.info()];

@@ -453,6 +453,14 @@ TEST(Union, SurfacesThatMeetAreFound) {
   const std::vector<int> expected{1, 1, 1, 1, 0, 0};
   for (std::size_t k = 0; k < others.size(); ++k)
     EXPECT_EQ(geometry::surface_contacts({&a, &others[k]}, {{0, 1}}).meet[0], expected[k]) << "body " << k;
+  // Triangle 0 of each: CGAL's box intersection drops pairs of equal ids, even from two meshes.
+  TriangleMesh s, t;
+  s.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  t.vertices = {{0.2, 0.2, -1}, {0.3, 0.2, 1}, {0.2, 0.3, 1}};
+  s.triangles = t.triangles = {{0, 1, 2}};
+  const auto crossing = geometry::surface_contacts({&s, &t}, {{0, 1}});
+  EXPECT_EQ(crossing.meet[0], 1);
+  EXPECT_EQ(crossing.near[0][0] + crossing.near[1][0], 2);
 }
 
 // The first error's message ("no error" if none) and the warnings of meshing `bodies`.
