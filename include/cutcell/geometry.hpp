@@ -93,13 +93,14 @@ bool any_boxes_meet(const std::vector<Body>& bodies);
 
 // Replaces every set of bodies whose surfaces or volumes meet by their exact union (CGAL,
 // rounded to doubles afterwards), keeping the lowest body id; disjoint bodies stay as they are.
-// The tests whether two bodies meet run on up to `threads` threads; the corefinements one by one.
-// The bodies must have passed check_topology. With `inputs_checked`, their self-intersection tests
-// may still be running beside the union: it is called (and blocks until they have passed, or
-// throws their error) before the union builds Nef polyhedra, which take no self-intersecting
-// input, and before it replaces `bodies`, which the tests read; meanwhile CGAL's corefinement
-// checks the triangles where bodies meet for self-intersections itself. Without it, the bodies
-// must have passed those tests.
+// Whether two bodies' surfaces meet is tested on one thread (surface_contacts), whether one holds
+// the other (for pairs whose surfaces do not meet) on up to `threads`; the corefinements one by
+// one. The bodies must have passed check_topology. With `inputs_checked`, their self-intersection
+// tests may still be running beside the union: it is called (and blocks until they have passed,
+// or throws their error) before the union builds Nef polyhedra, which take no self-intersecting
+// input, and before it replaces `bodies`, which the tests read; meanwhile the triangles near other
+// bodies, which the corefinements cut or compare, are tested first (free_of_crossings_among).
+// Without it, the bodies must have passed those tests.
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                       int threads = 1, const std::function<void()>& inputs_checked = {});
 
