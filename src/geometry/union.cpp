@@ -564,8 +564,9 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     }
     const std::vector<const Body*> group = group_of(members);
     // Neither a corefinement nor a Nef polyhedron takes a pinched body (the first would get one
-    // with faces missing; with its fans apart, two vertices at one point, CGAL's Nef asserts).
-    for (const auto i : members)
+    // with faces missing; with its fans apart, two vertices at one point, CGAL's Nef asserts). The
+    // parts of a split (may_split false) are of members checked already.
+    for (const auto i : may_split ? members : std::vector<std::uint32_t>{})
       if (const auto pinch = first_pinched_vertex(bodies[i].mesh))
         fail(ErrorKind::Geometry, bodies[i].source + ": pinched at (" + format_point(bodies[i].mesh.vertices[*pinch]) +
                                       "): two fans of facets meet there at a point only; such a body is meshed on its own, but the union "
