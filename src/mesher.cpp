@@ -15,6 +15,7 @@
 #include <functional>
 #include <mutex>
 #include <numeric>
+#include <optional>
 
 #include <unistd.h>
 #include <cmath>
@@ -240,6 +241,63 @@ void report_in_order(const std::vector<Outcome>& topology, const WarningSink& wa
   }
 }
 
+// One body's topology check and self-intersection test on two or more threads. The check is
+// serial and may change the mesh, so the test is set up on a copy beside it and its slabs (one
+// more than threads) are claimed by each thread as it becomes free; the pairs stand if the check
+// left the numbering of triangles and vertices as it was (it only turned triangles round, which
+// changes no intersection), and the test runs again on the checked mesh otherwise (it dropped
+// facets or vertices). Reported as validate_bodies does: the check's warnings and error first.
+// `union_inputs`: the body is a union's, tested near what it changed (see changed_triangles).
+geometry::BodyCheck check_body_beside(Body& body, const std::vector<std::array<Vec3, 3>>* union_inputs, const WarningSink& warn, int threads) {
+  const TriangleMesh copy = body.mesh;
+  std::vector<std::uint8_t> changed;
+  std::optional<geometry::SelfIntersectionTest> test;
+  std::exception_ptr set_up_error;
+  std::mutex mutex;
+  std::condition_variable set_up;
+  bool ready = false;
+  Outcome topology;
+  geometry::BodyCheck check;
+  run_beside(
+      threads,
+      [&] {
+        try {
+          check = geometry::check_topology(body, [&](const std::string& w) { topology.warnings.push_back(w); });
+        } catch (...) {
+          topology.error = std::current_exception();
+        }
+        std::unique_lock lock(mutex);
+        set_up.wait(lock, [&] { return ready; });
+        lock.unlock();
+        if (!test) return;
+        if (topology.error) test->cancel();
+        else test->work();
+      },
+      [&] {
+        try {
+          if (union_inputs) changed = geometry::changed_triangles(copy, *union_inputs);
+          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads) + 1);
+        } catch (...) {
+          set_up_error = std::current_exception();
+        }
+        {
+          std::lock_guard lock(mutex);
+          ready = true;
+        }
+        set_up.notify_all();
+        if (test) parallel_for(std::size_t(threads - 1), threads - 1, [&](std::size_t) { test->work(); });
+      });
+  topology.report(warn);
+  if (body.mesh.triangles.size() == copy.triangles.size() && body.mesh.vertices.size() == copy.vertices.size()) {
+    if (set_up_error) std::rethrow_exception(set_up_error);
+    geometry::check_self_intersections(body, *test);
+  } else {
+    if (union_inputs) changed = geometry::changed_triangles(body.mesh, *union_inputs);
+    geometry::check_self_intersections(body, union_inputs ? &changed : nullptr, threads);
+  }
+  return check;
+}
+
 // Topology and self-intersections of every body, reported as if one body were checked after the
 // other (its warnings, then its first error). After a union, only the bodies it made are checked,
 // their self-intersections near what it changed; the others keep their check from before it.
@@ -251,6 +309,13 @@ std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, cons
   for (std::size_t i = 0; i < bodies.size(); ++i)
     if (!unions || unions->input_of[i] < 0) which.push_back(i);
     else checks[i] = before.at(std::size_t(unions->input_of[i]));
+  if (which.size() == 1 && threads > 1) {
+    const std::size_t i = which.front();
+    std::size_t group = 0;  // the union bodies come in the order of their groups: this one's
+    for (std::size_t k = 0; k < i; ++k) group += unions && unions->input_of[k] < 0;
+    checks[i] = check_body_beside(bodies[i], unions ? &unions->groups[group].input_triangles : nullptr, warn, threads);
+    return checks;
+  }
   std::size_t group = 0;  // the union bodies come in the order of their groups
   report_in_order(check_topologies(bodies, which, checks, threads), warn, [&](std::size_t i) {
     if (!unions) {

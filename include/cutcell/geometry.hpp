@@ -4,6 +4,7 @@
 #include <cutcell/io.hpp>
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 namespace cutcell::geometry {
@@ -37,6 +38,28 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 // collinear triangles (check_topology makes it so).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
                                                                         std::size_t max_pairs, int threads = 1);
+// The same test set up once and then run slab by slab (slabs across the model, see
+// intersections.cpp) by any threads that call work(), each claiming the slabs left: a thread can
+// join when it becomes free (the topology check of the same body, say, runs on a copy beside the
+// set-up). The mesh must outlive the test; the pairs are those of self_intersections() for any
+// number of slabs or threads.
+class SelfIntersectionTest {
+ public:
+  SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slabs);
+  ~SelfIntersectionTest();
+  SelfIntersectionTest(const SelfIntersectionTest&) = delete;
+  SelfIntersectionTest& operator=(const SelfIntersectionTest&) = delete;
+  void work();
+  // No slab is claimed after this (those being tested finish): for a test whose answer is no
+  // longer wanted.
+  void cancel();
+  // Once every call of work() has returned: the pairs, or the error of the lowest slab that threw.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 // For each pair of meshes (indices into `meshes`), whether a triangle of one meets (touches or
 // crosses) a triangle of the other, exactly; and per mesh, a flag per triangle whose box meets the
 // box of a triangle of the other mesh of one of the pairs (what a corefinement of them cuts or
@@ -53,6 +76,8 @@ SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes,
 bool free_of_crossings_among(const TriangleMesh& mesh, const std::vector<std::uint8_t>& flagged);
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
 void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr, int threads = 1);
+// The same from a test run on the body's mesh, or on a copy of it that numbers its triangles the same.
+void check_self_intersections(const Body& body, SelfIntersectionTest& test);
 
 // What mend_rounding_slivers changed.
 struct SliverMends {

@@ -19,6 +19,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <atomic>
+#include <exception>
 #include <iterator>
 
 namespace cutcell::geometry {
@@ -340,32 +342,35 @@ std::vector<Box> in_slab(const std::vector<Box>& boxes, const Slabs& s, std::siz
 }
 }  // namespace
 
-std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
-                                                                        std::size_t max_pairs, int threads) {
-  using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
-  if (max_pairs == 0 || mesh.triangles.empty()) return {};
-  const PairTest test(mesh);
-  std::vector<Box> all;
-  all.reserve(mesh.triangles.size());
-  const Axes axes = box_axes(mesh);
-  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t, axes));
-  // With `changed`, pairs of unchanged triangles cannot intersect: the changed ones are tested
-  // among themselves and against the rest, so that no pair comes up twice.
-  std::vector<Box> query, rest;
-  if (changed) {
-    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) ((*changed)[t] ? query : rest).push_back(all[t]);
-    all.clear();
-    if (query.empty()) return {};
+using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
+
+struct SelfIntersectionTest::State {
+  State(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slab_count)
+      : test(mesh), changed(changed != nullptr), max_pairs(max_pairs) {
+    std::vector<Box> all;
+    all.reserve(mesh.triangles.size());
+    const Axes axes = box_axes(mesh);
+    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t, axes));
+    // With `changed`, pairs of unchanged triangles cannot intersect: the changed ones are tested
+    // among themselves and against the rest, so that no pair comes up twice.
+    if (changed) {
+      for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) ((*changed)[t] ? query : rest).push_back(all[t]);
+      all.clear();
+    } else {
+      query = std::move(all);
+    }
+    if (query.empty()) slab_count = 0;
+    else slabs = slabs_for(query, slab_count);
+    found.resize(slab_count == 0 ? 0 : slabs.count());
+    errors.resize(found.size());
   }
-  const Slabs slabs = slabs_for(changed ? query : all, threads <= 1 ? 1 : std::size_t(threads));
-  std::vector<Pairs> found(slabs.count());
   // Each slab keeps its smallest pairs, so the answer is the smallest max_pairs for any slabs.
-  auto keep_smallest = [max_pairs](Pairs& p) {
+  void keep_smallest(Pairs& p) const {
     std::sort(p.begin(), p.end());
     if (p.size() > max_pairs) p.resize(max_pairs);
-  };
-  parallel_for(found.size(), threads, [&](std::size_t k) {
-    Pairs& out = found[k];
+  }
+  void test_slab(std::size_t k) {
+    Pairs out;
     auto check = [&](const Box& a, const Box& b) {
       const std::uint32_t f = a.info(), g = b.info();
       if (f == g || slabs.of(std::max(a.min_coord(slabs.axis), b.min_coord(slabs.axis))) != k) return;
@@ -374,20 +379,62 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
       if (out.size() >= 2 * max_pairs) keep_smallest(out);
     };
     auto slab_of = [&](const std::vector<Box>& boxes) { return slabs.count() == 1 ? boxes : in_slab(boxes, slabs, k); };
+    std::vector<Box> part = slab_of(query);
+    CGAL::box_self_intersection_d(part.begin(), part.end(), check, kCutoff);
     if (changed) {
-      std::vector<Box> part = slab_of(query), others = slab_of(rest);
-      CGAL::box_self_intersection_d(part.begin(), part.end(), check, kCutoff);
+      std::vector<Box> others = slab_of(rest);
       CGAL::box_intersection_d(part.begin(), part.end(), others.begin(), others.end(), check, kCutoff);
-    } else {
-      std::vector<Box> boxes = slab_of(all);
-      CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), check, kCutoff);
     }
     keep_smallest(out);
-  });
-  Pairs pairs;
-  for (const auto& p : found) pairs.insert(pairs.end(), p.begin(), p.end());
-  keep_smallest(pairs);
-  return pairs;
+    found[k] = std::move(out);
+  }
+
+  const PairTest test;
+  const bool changed;
+  const std::size_t max_pairs;
+  std::vector<Box> query, rest;  // without `changed`, all boxes are queries
+  Slabs slabs;
+  std::vector<Pairs> found;
+  std::vector<std::exception_ptr> errors;  // per slab
+  std::atomic<std::size_t> next{0};
+};
+
+SelfIntersectionTest::SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs,
+                                           std::size_t slabs)
+    : state_(max_pairs == 0 || mesh.triangles.empty() ? nullptr : std::make_unique<State>(mesh, changed, max_pairs, std::max<std::size_t>(slabs, 1))) {}
+
+SelfIntersectionTest::~SelfIntersectionTest() = default;
+
+void SelfIntersectionTest::work() {
+  if (!state_) return;
+  State& s = *state_;
+  for (std::size_t k; (k = s.next.fetch_add(1)) < s.found.size();) {
+    try {
+      s.test_slab(k);
+    } catch (...) {
+      s.errors[k] = std::current_exception();
+    }
+  }
+}
+
+void SelfIntersectionTest::cancel() {
+  if (state_) state_->next = state_->found.size();
+}
+
+Pairs SelfIntersectionTest::pairs() {
+  if (!state_) return {};
+  for (const auto& e : state_->errors)
+    if (e) std::rethrow_exception(e);
+  Pairs all;
+  for (const auto& p : state_->found) all.insert(all.end(), p.begin(), p.end());
+  state_->keep_smallest(all);
+  return all;
+}
+
+Pairs self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, int threads) {
+  SelfIntersectionTest test(mesh, changed, max_pairs, threads <= 1 ? 1 : std::size_t(threads));
+  parallel_for(std::size_t(std::max(threads, 1)), threads, [&](std::size_t) { test.work(); });
+  return test.pairs();
 }
 
 namespace {
@@ -476,13 +523,20 @@ bool free_of_crossings_among(const TriangleMesh& mesh, const std::vector<std::ui
   return self_intersections(part, nullptr, 1).empty();
 }
 
-void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed, int threads) {
-  if (const auto pairs = self_intersections(body.mesh, changed, 1, threads); !pairs.empty()) {
-    const auto& pair = pairs.front();
-    fail(ErrorKind::Geometry, body.source + ": the surface intersects itself: facets " + std::to_string(body.mesh.facet[pair.first]) +
-                                  " and " + std::to_string(body.mesh.facet[pair.second]) +
-                                  " cross" + repair_advice(body, "repair the model (or split it into bodies for the union step)"));
-  }
+namespace {
+void fail_on_first_crossing(const Body& body, const Pairs& pairs) {
+  if (pairs.empty()) return;
+  const auto& pair = pairs.front();
+  fail(ErrorKind::Geometry, body.source + ": the surface intersects itself: facets " + std::to_string(body.mesh.facet[pair.first]) + " and " +
+                                std::to_string(body.mesh.facet[pair.second]) +
+                                " cross" + repair_advice(body, "repair the model (or split it into bodies for the union step)"));
 }
+}  // namespace
+
+void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed, int threads) {
+  fail_on_first_crossing(body, self_intersections(body.mesh, changed, 1, threads));
+}
+
+void check_self_intersections(const Body& body, SelfIntersectionTest& test) { fail_on_first_crossing(body, test.pairs()); }
 
 }  // namespace cutcell::geometry

@@ -428,6 +428,28 @@ TEST(Validation, SelfIntersectionIsAnError) {
   }
 }
 
+// The test run slab by slab by threads that join it finds the pairs of the one-call test, for any
+// number of slabs and threads, with and without `changed` (two spheres through each other, a
+// cube through both: dozens of pairs).
+TEST(Validation, SlabsClaimedByAnyThreadsFindTheSamePairs) {
+  const auto m = merged(merged(uv_sphere({0, 0, 0}, 1, 8, 12), uv_sphere({0.7, 0.2, 0.1}, 1, 8, 12)), box({-0.2, -0.3, -1.5}, {0.4, 0.3, 1.5}));
+  std::vector<std::uint8_t> changed(m.triangles.size(), 0);
+  for (std::size_t t = 0; t < changed.size(); t += 3) changed[t] = 1;
+  for (const std::vector<std::uint8_t>* c : std::vector<const std::vector<std::uint8_t>*>{nullptr, &changed}) {
+    const auto want = geometry::self_intersections(m, c, 10000, 1);
+    ASSERT_GT(want.size(), 20u);
+    for (const std::size_t slabs : {1u, 2u, 3u, 7u})
+      for (const int threads : {1, 2, 3}) {
+        geometry::SelfIntersectionTest test(m, c, 10000, slabs);
+        parallel_for(std::size_t(threads), threads, [&](std::size_t) { test.work(); });
+        EXPECT_EQ(test.pairs(), want) << slabs << " slabs, " << threads << " threads";
+      }
+    geometry::SelfIntersectionTest first(m, c, 1, 3);
+    first.work();
+    EXPECT_EQ(first.pairs(), std::vector(want.begin(), want.begin() + 1));
+  }
+}
+
 // The union's own test of its inputs (see union_group): crossings among the triangles near another
 // body are found, crossings elsewhere are not its business (the full tests beside it find them).
 TEST(Validation, CrossingsNearOtherBodiesAreFound) {
@@ -497,6 +519,32 @@ TEST(Validation, BodiesAreReportedInTheirOrder) {
     EXPECT_NE(r.error.find("first.stl: the surface intersects itself"), std::string::npos) << r.error;
     ASSERT_EQ(r.warnings.size(), 1u) << threads << " threads";
     EXPECT_NE(r.warnings[0].find("first.stl: re-oriented 1 facet"), std::string::npos) << r.warnings[0];
+  }
+}
+
+// One body's topology check and self-intersection test run side by side on two threads or more
+// (the test on a copy, see check_body_beside): what is reported is what one thread reports. The
+// check may drop a zero-area facet (here facet 1, on a vertex of its own that goes too), and then
+// the numbers of the crossing facets come from the checked mesh; an open surface is reported
+// before the crossing.
+TEST(Validation, OneBodyIsReportedTheSameOnAnyThreadCount) {
+  auto crossing = merged(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5}));
+  std::swap(crossing.triangles[3][1], crossing.triangles[3][2]);
+  auto with_flat_facet = crossing;
+  with_flat_facet.vertices.push_back({0.5, 0, 0});  // on the edge from vertex 0 to vertex 1
+  with_flat_facet.triangles.insert(with_flat_facet.triangles.begin(), {0, 1, std::uint32_t(with_flat_facet.vertices.size() - 1)});
+  auto open = crossing;
+  open.triangles.pop_back();
+  const std::vector<std::pair<TriangleMesh, std::string>> cases{{crossing, "facets 3 and 17 cross"}, {with_flat_facet, "facets 4 and 18 cross"},
+                                                                 {open, "surface is not closed"}, {box({0, 0, 0}, {1, 1, 1}), "no error"}};
+  for (const auto& [mesh, error] : cases) {
+    const auto one = reported({make_body(mesh, 1, "one.stl")}, 1, true);
+    EXPECT_NE(one.error.find(error), std::string::npos) << one.error;
+    for (const int threads : {2, 3}) {
+      const auto r = reported({make_body(mesh, 1, "one.stl")}, threads, true);
+      EXPECT_EQ(r.error, one.error) << threads << " threads";
+      EXPECT_EQ(r.warnings, one.warnings) << threads << " threads";
+    }
   }
 }
 
