@@ -344,9 +344,78 @@ std::vector<Box> in_slab(const std::vector<Box>& boxes, const Slabs& s, std::siz
 
 using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
 
+// A copy of a mesh whose triangles are scattered through its file, in spatial order: its triangles
+// along a Z-order curve through their centres (1,024 steps an axis; a radix sort by 10 bits three
+// times), its vertices in the order of first use, and per triangle its index in the input. The
+// pairs the sweep finds then lie near each other in memory, with their planes and corners: a
+// pulley with its facets shuffled validated in 0.13-0.19 s on one thread, 0.10-0.11 in this order.
+// A file in a local order keeps it: the pulley's own order (ring by ring) beat every reordering
+// (`BM_SelfIntersections` 52-55 ms against 60-72 in Z-order or along any axis).
+struct SpatialOrder {
+  TriangleMesh mesh;                   // empty: the input's order is kept
+  std::vector<std::uint32_t> original;
+  std::uint32_t input_index(std::uint32_t t) const { return original.empty() ? t : original[t]; }
+};
+// Whether fewer than 40% of the triangles share a corner with the triangle after them: meshers and
+// CAD exporters write strips, fans and rings (the pulley 50%, the sprue 53%, turbine 90%);
+// fandisk_large has 29% (validated 4.5 ms faster on two threads in spatial order, 15 of 20
+// rounds), a shuffled file none.
+bool scattered(const TriangleMesh& m) {
+  std::size_t touching = 0;
+  for (std::size_t t = 1; t < m.triangles.size(); ++t) {
+    const Tri &a = m.triangles[t - 1], &b = m.triangles[t];
+    touching += std::any_of(a.begin(), a.end(), [&](std::uint32_t v) { return v == b[0] || v == b[1] || v == b[2]; });
+  }
+  return 5 * touching < 2 * (m.triangles.size() - 1);
+}
+std::uint32_t spread_bits(std::uint32_t x) {  // 10 bits to every third of 30
+  x &= 0x3ff;
+  x = (x | x << 16) & 0x30000ff;
+  x = (x | x << 8) & 0x300f00f;
+  x = (x | x << 4) & 0x30c30c3;
+  x = (x | x << 2) & 0x9249249;
+  return x;
+}
+SpatialOrder in_spatial_order(const TriangleMesh& m) {
+  if (m.triangles.size() < 2 || !scattered(m)) return {};
+  Vec3 lo = m.vertices.front(), hi = lo;
+  for (const auto& v : m.vertices)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  std::vector<std::uint32_t> key(m.triangles.size()), order(m.triangles.size()), next(m.triangles.size());
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
+    std::uint32_t k = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double c = (m.vertices[m.triangles[t][0]][a] + m.vertices[m.triangles[t][1]][a] + m.vertices[m.triangles[t][2]][a]) / 3;
+      const double u = hi[a] > lo[a] ? (c - lo[a]) / (hi[a] - lo[a]) : 0;
+      k |= spread_bits(std::uint32_t(std::clamp(u, 0.0, 1.0) * 1023.0)) << a;
+    }
+    key[t] = k;
+    order[t] = t;
+  }
+  for (int shift = 0; shift < 30; shift += 10) {
+    std::array<std::uint32_t, 1025> start{};
+    for (const auto t : order) ++start[(key[t] >> shift & 0x3ff) + 1];
+    for (std::size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
+    for (const auto t : order) next[start[key[t] >> shift & 0x3ff]++] = t;
+    order.swap(next);
+  }
+  SpatialOrder out;
+  out.mesh.triangles.resize(m.triangles.size());
+  out.original = order;
+  std::vector<std::uint32_t> vertex(m.vertices.size(), UINT32_MAX);
+  for (std::size_t k = 0; k < order.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      std::uint32_t& v = vertex[m.triangles[order[k]][c]];
+      if (v == UINT32_MAX) v = std::uint32_t(out.mesh.vertices.size()), out.mesh.vertices.push_back(m.vertices[m.triangles[order[k]][c]]);
+      out.mesh.triangles[k][c] = v;
+    }
+  return out;
+}
+
 struct SelfIntersectionTest::State {
-  State(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slab_count)
-      : test(mesh), changed(changed != nullptr), max_pairs(max_pairs) {
+  State(const TriangleMesh& input, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slab_count)
+      : order(in_spatial_order(input)), mesh(order.mesh.triangles.empty() ? input : order.mesh), test(mesh), changed(changed != nullptr),
+        max_pairs(max_pairs) {
     std::vector<Box> all;
     all.reserve(mesh.triangles.size());
     const Axes axes = box_axes(mesh);
@@ -354,7 +423,7 @@ struct SelfIntersectionTest::State {
     // With `changed`, pairs of unchanged triangles cannot intersect: the changed ones are tested
     // among themselves and against the rest, so that no pair comes up twice.
     if (changed) {
-      for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) ((*changed)[t] ? query : rest).push_back(all[t]);
+      for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) ((*changed)[order.input_index(t)] ? query : rest).push_back(all[t]);
       all.clear();
     } else {
       query = std::move(all);
@@ -375,7 +444,7 @@ struct SelfIntersectionTest::State {
       const std::uint32_t f = a.info(), g = b.info();
       if (f == g || slabs.of(std::max(a.min_coord(slabs.axis), b.min_coord(slabs.axis))) != k) return;
       if (!test.intersect(f, g)) return;
-      out.push_back(std::minmax(f, g));
+      out.push_back(std::minmax(order.input_index(f), order.input_index(g)));
       if (out.size() >= 2 * max_pairs) keep_smallest(out);
     };
     auto slab_of = [&](const std::vector<Box>& boxes) { return slabs.count() == 1 ? boxes : in_slab(boxes, slabs, k); };
@@ -389,6 +458,8 @@ struct SelfIntersectionTest::State {
     found[k] = std::move(out);
   }
 
+  const SpatialOrder order;
+  const TriangleMesh& mesh;  // the input or its copy in spatial order
   const PairTest test;
   const bool changed;
   const std::size_t max_pairs;

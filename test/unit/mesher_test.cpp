@@ -9,8 +9,10 @@
 #include <map>
 #include <memory>
 #include <cstring>
+#include <numeric>
 #include <random>
 #include <stdexcept>
+#include <tuple>
 
 namespace cutcell::test {
 namespace {
@@ -447,6 +449,28 @@ TEST(Validation, SlabsClaimedByAnyThreadsFindTheSamePairs) {
     geometry::SelfIntersectionTest first(m, c, 1, 3);
     first.work();
     EXPECT_EQ(first.pairs(), std::vector(want.begin(), want.begin() + 1));
+  }
+}
+
+// A mesh whose triangles are scattered through the file is tested in spatial order (see
+// SpatialOrder), and its pairs come back by the file's numbers: the same pairs as of the mesh in a
+// local order, renumbered by the shuffle.
+TEST(Validation, AScatteredMeshGivesItsPairsByItsOwnNumbers) {
+  const auto local = merged(merged(uv_sphere({0, 0, 0}, 1, 8, 12), uv_sphere({0.7, 0.2, 0.1}, 1, 8, 12)), box({-0.2, -0.3, -1.5}, {0.4, 0.3, 1.5}));
+  std::vector<std::uint32_t> position(local.triangles.size());  // of each triangle in the shuffled mesh
+  std::iota(position.begin(), position.end(), 0u);
+  std::shuffle(position.begin(), position.end(), std::mt19937{7});
+  TriangleMesh shuffled = local;
+  for (std::size_t t = 0; t < position.size(); ++t) shuffled.triangles[position[t]] = local.triangles[t];
+  std::vector<std::uint8_t> changed(local.triangles.size(), 0), shuffled_changed(local.triangles.size(), 0);
+  for (std::size_t t = 0; t < changed.size(); t += 3) changed[t] = shuffled_changed[position[t]] = 1;
+  for (const bool with_changed : {false, true}) {
+    auto want = geometry::self_intersections(local, with_changed ? &changed : nullptr, 10000, 1);
+    ASSERT_GT(want.size(), 20u);
+    for (auto& [f, g] : want) std::tie(f, g) = std::minmax(position[f], position[g]);
+    std::sort(want.begin(), want.end());
+    for (const int threads : {1, 2})
+      EXPECT_EQ(geometry::self_intersections(shuffled, with_changed ? &shuffled_changed : nullptr, 10000, threads), want) << threads << " threads";
   }
 }
 
