@@ -53,11 +53,18 @@ constexpr std::ptrdiff_t kCutoff = 2000;
 // over the model's: validating the casting set took 0.136 -> 0.106 s on one thread, the pulley
 // 0.071 -> 0.064 s (best of 7; of the six orders, those with this axis in the middle were fastest).
 using Axes = std::array<int, 3>;
-Axes box_axes(const TriangleMesh& m) {
-  std::array<double, 3> extents{}, lo, hi;
-  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = m.vertices.front()[a];
+
+// The box of a mesh's vertices (it has one at least).
+std::pair<Vec3, Vec3> vertex_bounds(const TriangleMesh& m) {
+  Vec3 lo = m.vertices.front(), hi = lo;
   for (const auto& v : m.vertices)
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  return {lo, hi};
+}
+
+Axes box_axes(const TriangleMesh& m) {
+  std::array<double, 3> extents{};
+  const auto [lo, hi] = vertex_bounds(m);
   for (const auto& t : m.triangles)
     for (int a = 0; a < 3; ++a) {
       const double x = m.vertices[t[0]][a], y = m.vertices[t[1]][a], z = m.vertices[t[2]][a];
@@ -378,9 +385,7 @@ std::uint32_t spread_bits(std::uint32_t x) {  // 10 bits to every third of 30
 }
 SpatialOrder in_spatial_order(const TriangleMesh& m) {
   if (m.triangles.size() < 2 || !scattered(m)) return {};
-  Vec3 lo = m.vertices.front(), hi = lo;
-  for (const auto& v : m.vertices)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  const auto [lo, hi] = vertex_bounds(m);
   std::vector<std::uint32_t> key(m.triangles.size()), order(m.triangles.size()), next(m.triangles.size());
   for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
     std::uint32_t k = 0;
