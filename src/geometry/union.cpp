@@ -120,13 +120,7 @@ TriangleMesh with_fans_apart(const TriangleMesh& m) {
   return out;
 }
 
-ExactMesh to_exact(const TriangleMesh& m) {
-  ExactMesh sm;
-  for (const auto& v : m.vertices) sm.add_vertex(EK::Point_3(v[0], v[1], v[2]));
-  for (const auto& t : m.triangles)
-    sm.add_face(ExactMesh::Vertex_index(t[0]), ExactMesh::Vertex_index(t[1]), ExactMesh::Vertex_index(t[2]));
-  return sm;
-}
+ExactMesh to_exact(const TriangleMesh& m) { return detail::halfedge_mesh<ExactMesh>(m); }
 
 // Each triangle from its smallest vertex (orientation kept), the triangles sorted, facets numbered
 // in that order.
@@ -142,7 +136,8 @@ void number_canonically(TriangleMesh& m) {
 template <class Mesh>
 TriangleMesh welded(const std::vector<Vec3>& points, const Mesh& sm) {
   TriangleMesh m;
-  m.vertices = points;
+  m.vertices.reserve(sm.number_of_vertices());
+  for (auto v : sm.vertices()) m.vertices.push_back(points[v.idx()]);  // not those of removed vertices
   std::sort(m.vertices.begin(), m.vertices.end());
   m.vertices.erase(std::unique(m.vertices.begin(), m.vertices.end()), m.vertices.end());
   std::vector<std::uint32_t> index(points.size());
@@ -168,13 +163,16 @@ TriangleMesh welded(const std::vector<Vec3>& points, const Mesh& sm) {
 // The exact values are forced on all threads: CGAL's lazy numbers evaluate each node of their
 // history once, under a once-flag (CGAL_HAS_THREADS), and the value does not depend on who
 // evaluated it. Casting set: the rounding 29 -> 13 ms on two threads.
+// A mesh with removed elements (a corefinement's result in place) is taken as it is: collecting the
+// garbage took 8 ms on the casting set.
 TriangleMesh to_rounded(const ExactMesh& sm, int threads) {
-  if (sm.has_garbage()) throw std::logic_error("to_rounded: a mesh with removed elements");
-  std::vector<Vec3> rounded(sm.number_of_vertices());
+  std::vector<Vec3> rounded(sm.num_vertices());  // by index, removed vertices included
   const auto bounds = chunk_bounds(rounded.size(), 2048);
   parallel_for(bounds.size() - 1, threads, [&](std::size_t c) {
     for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
-      const auto& p = sm.point(ExactMesh::Vertex_index(std::uint32_t(i)));
+      const ExactMesh::Vertex_index v{std::uint32_t(i)};
+      if (sm.is_removed(v)) continue;
+      const auto& p = sm.point(v);
       rounded[i] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
     }
   });
@@ -344,12 +342,12 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
         if (parts.size() > 2) before = b.mesh;
         const auto guard = CGAL::parameters::throw_on_self_intersection(!near_checked);
         if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, b.mesh, guard)) throw std::runtime_error("non-manifold result");
-        b.mesh.collect_garbage();
         if (before && has_pinched_vertex(b.mesh)) {
           b.mesh = std::move(*before);
           pinching.insert({a.order, b.order});  // a and b stay (a corefined, which changes no shape)
           continue;
         }
+        if (before) b.mesh.collect_garbage();  // an operand of a later union
         u.mesh = std::move(b.mesh);
       } else {
         u.mesh = std::move(a.mesh);

@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 #include <malloc.h>
 
+#include <algorithm>
 #include <filesystem>
 
 namespace {
@@ -115,6 +116,24 @@ void BM_TopologyCheck(benchmark::State& state, const char* file) {
   state.SetItemsProcessed(state.iterations() * b.mesh.triangles.size());
 }
 BENCHMARK_CAPTURE(BM_TopologyCheck, pulley, "casting_pulley.stl")->Unit(benchmark::kMillisecond);
+
+// The union of the casting set's 14 bodies (checked once before), on one thread, on a fresh copy
+// each time: the meets, the corefinement and the rounding.
+void BM_CastingUnion(benchmark::State& state) {
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(CUTCELL_SOURCE_DIR) + "/reference_models/casting")) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  Reporter quiet{[](const std::string&) {}, nullptr};
+  auto bodies = read_bodies(files, quiet);
+  for (auto& b : bodies) geometry::check_topology(b, {});
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto copy = bodies;
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(geometry::union_intersecting_bodies(copy, {}, 1).groups.size());
+  }
+}
+BENCHMARK(BM_CastingUnion)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
