@@ -6,6 +6,8 @@
 #include <gmpxx.h>
 
 #include <algorithm>
+#include <bit>
+#include <stdexcept>
 #include <limits>
 #include <cmath>
 #include <map>
@@ -51,57 +53,104 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   return x;
 }
 
-// Six times the signed volume of a set of facets, exactly: every coordinate is an integer multiple
-// of 2^e_min (its mantissa shifted), so the triple products are integer sums, with no rational
-// normalisation (gcd) in the loop. Thin parts make a floating-point sum cancel badly, and this
-// value is what the volume check compares against and whose sign says how a shell is oriented.
+// Six times the signed volume of a set of facets, exactly. Thin parts make a floating-point sum
+// cancel badly, and this value is what the volume check compares against and whose sign says how a
+// shell is oriented. Every coordinate is a 53-bit integer times a power of two, so each of a
+// facet's six triple products is an integer of at most 159 bits times a power of two: they are
+// summed into a fixed-point number of 64-bit limbs as wide as the model's exponents need. By hand
+// because GMP's multi-limb products (coordinates scaled to one exponent, 70 bits and more) took 13 of
+// the 23 ms of the pulley's check; Boost's fixed-width int256/int512 were slower still.
 class ExactVolume {
  public:
-  explicit ExactVolume(const TriangleMesh& m) : m_(m) {
-    int lowest = std::numeric_limits<int>::max();
-    for (const auto& v : m.vertices)
-      for (double x : v)
-        if (x != 0) lowest = std::min(lowest, std::ilogb(x) - 52);
-    exponent_ = lowest == std::numeric_limits<int>::max() ? 0 : lowest;
-    scaled_.resize(m.vertices.size());
+  explicit ExactVolume(const TriangleMesh& m) : m_(m), coordinates_(m.vertices.size()) {
+    int lowest = std::numeric_limits<int>::max(), highest = std::numeric_limits<int>::min();
     for (std::size_t i = 0; i < m.vertices.size(); ++i)
-      for (int a = 0; a < 3; ++a) scaled_[i][a] = integer(m.vertices[i][a]);
+      for (int a = 0; a < 3; ++a) {
+        Coordinate& c = coordinates_[i][a] = decomposed(m.vertices[i][a]);
+        if (c.mantissa) lowest = std::min(lowest, c.exponent), highest = std::max(highest, c.exponent);
+      }
+    lowest_ = lowest > highest ? 0 : lowest;
+    // A product's exponent is at most 3 (highest - lowest) above 3 lowest, its integer 159 bits,
+    // the sum of up to 6 * 2^32 of them 36 bits more.
+    limbs_ = lowest > highest ? 1 : std::size_t(3 * (highest - lowest) + 159 + 36) / 64 + 2;
   }
-  // In place (mul, submul, addmul): the expression b1*c2 - b2*c1 made a GMP temporary, a heap
-  // allocation, for every term.
   mpz_class six_volume(const std::vector<std::uint32_t>& facets) const {
-    mpz_class sum = 0, cross;
-    mpz_ptr s = sum.get_mpz_t(), x = cross.get_mpz_t();
+    std::vector<std::uint64_t> plus(limbs_ + 3, 0), minus(limbs_ + 3, 0);  // 3 limbs of slack for a product's top
     for (auto t : facets) {
-      const auto &a = scaled_[m_.triangles[t][0]], &b = scaled_[m_.triangles[t][1]], &c = scaled_[m_.triangles[t][2]];
+      const auto &a = coordinates_[m_.triangles[t][0]], &b = coordinates_[m_.triangles[t][1]], &c = coordinates_[m_.triangles[t][2]];
       for (int k = 0; k < 3; ++k) {
         const int i = (k + 1) % 3, j = (k + 2) % 3;  // a_k (b_i c_j - b_j c_i)
-        mpz_mul(x, b[i].get_mpz_t(), c[j].get_mpz_t());
-        mpz_submul(x, b[j].get_mpz_t(), c[i].get_mpz_t());
-        mpz_addmul(s, a[k].get_mpz_t(), x);
+        add_product(a[k], b[i], c[j], false, plus, minus);
+        add_product(a[k], b[j], c[i], true, plus, minus);
       }
     }
-    return sum;
+    return to_mpz(plus) - to_mpz(minus);
   }
   // The value of an integer sum of triple products, rounded once.
   double to_double(const mpz_class& six_v) const {
     long e = 0;
     const double d = mpz_get_d_2exp(&e, six_v.get_mpz_t());
-    return std::ldexp(d, int(e) + 3 * exponent_) / 6;
+    return std::ldexp(d, int(e) + 3 * lowest_) / 6;
   }
 
  private:
-  mpz_class integer(double x) const {
-    // x = mantissa * 2^(ilogb - 52) with an integral 53-bit mantissa, then shifted up to 2^exponent_.
-    if (x == 0) return 0;
-    const int e = std::ilogb(x) - 52;
-    mpz_class z(std::ldexp(x, -e));  // exact: an integer below 2^53
-    mpz_mul_2exp(z.get_mpz_t(), z.get_mpz_t(), mp_bitcnt_t(e - exponent_));
+  using u128_t = unsigned __int128;
+  struct Coordinate {
+    std::uint64_t mantissa = 0;
+    int exponent = 0;
+    bool negative = false;
+  };
+  static Coordinate decomposed(double x) {
+    if (!std::isfinite(x)) throw std::invalid_argument("ExactVolume: a coordinate that is not finite");
+    const auto bits = std::bit_cast<std::uint64_t>(x);
+    const int field = int((bits >> 52) & 0x7ff);
+    const std::uint64_t fraction = bits & ((std::uint64_t(1) << 52) - 1);
+    Coordinate c;
+    c.negative = bits >> 63;
+    c.mantissa = field ? fraction | (std::uint64_t(1) << 52) : fraction;  // subnormals have no hidden bit
+    c.exponent = (field ? field : 1) - 1075;
+    return c;
+  }
+  // Adds the product x y z (negated if `subtract`) into plus or minus by its sign.
+  void add_product(const Coordinate& x, const Coordinate& y, const Coordinate& z, bool subtract, std::vector<std::uint64_t>& plus,
+                   std::vector<std::uint64_t>& minus) const {
+    if (!x.mantissa || !y.mantissa || !z.mantissa) return;
+    const u128_t xy = u128_t(x.mantissa) * y.mantissa;  // below 2^106
+    const u128_t low = u128_t(std::uint64_t(xy)) * z.mantissa, high = u128_t(std::uint64_t(xy >> 64)) * z.mantissa;
+    std::uint64_t p[4];
+    p[0] = std::uint64_t(low);
+    const u128_t middle = (low >> 64) + std::uint64_t(high);
+    p[1] = std::uint64_t(middle);
+    p[2] = std::uint64_t((high >> 64) + (middle >> 64));
+    p[3] = 0;
+    const int shift = x.exponent + y.exponent + z.exponent - 3 * lowest_;
+    const int limb = shift / 64, bit = shift % 64;
+    if (bit) {
+      p[3] = p[2] >> (64 - bit);
+      p[2] = (p[2] << bit) | (p[1] >> (64 - bit));
+      p[1] = (p[1] << bit) | (p[0] >> (64 - bit));
+      p[0] <<= bit;
+    }
+    auto& sum = (x.negative != y.negative) != (z.negative != subtract) ? minus : plus;
+    unsigned char carry = 0;
+    std::size_t w = std::size_t(limb);
+    for (int k = 0; k < 4; ++k, ++w) carry = add_with_carry(sum[w], p[k], carry);
+    for (; carry; ++w) carry = add_with_carry(sum[w], 0, carry);
+  }
+  static unsigned char add_with_carry(std::uint64_t& into, std::uint64_t value, unsigned char carry) {
+    const u128_t total = u128_t(into) + value + carry;
+    into = std::uint64_t(total);
+    return static_cast<unsigned char>(total >> 64);
+  }
+  static mpz_class to_mpz(const std::vector<std::uint64_t>& limbs) {
+    mpz_class z;
+    mpz_import(z.get_mpz_t(), limbs.size(), -1, sizeof(std::uint64_t), 0, 0, limbs.data());  // least significant limb first
     return z;
   }
   const TriangleMesh& m_;
-  int exponent_ = 0;
-  std::vector<std::array<mpz_class, 3>> scaled_;
+  std::vector<std::array<Coordinate, 3>> coordinates_;
+  int lowest_ = 0;
+  std::size_t limbs_ = 1;
 };
 
 }  // namespace
