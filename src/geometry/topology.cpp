@@ -34,17 +34,36 @@ std::string describe_edge(const TriangleMesh& m, std::uint32_t a, std::uint32_t 
   return s.str();
 }
 
+// Every facet's edges sorted by their vertices, each edge's facets in facet order: counted into
+// buckets by the lower vertex, then each bucket sorted by insertion (stable_sort for a fan's
+// centre), which keeps equal edges in the order they came. One std::stable_sort of all of them
+// took 3.7 of the pulley's 23 ms.
 std::vector<DirectedEdge> sorted_edges(const TriangleMesh& m) {
-  std::vector<DirectedEdge> edges;
-  edges.reserve(m.triangles.size() * 3);
-  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
-    for (int c = 0; c < 3; ++c) {
-      std::uint32_t a = m.triangles[t][c], b = m.triangles[t][(c + 1) % 3];
-      edges.push_back({std::min(a, b), std::max(a, b), t, a < b});
+  std::vector<std::uint32_t> start(m.vertices.size() + 1, 0);
+  for (const Tri& t : m.triangles)
+    for (int c = 0; c < 3; ++c) ++start[std::min(t[c], t[(c + 1) % 3]) + 1];
+  for (std::size_t v = 0; v < m.vertices.size(); ++v) start[v + 1] += start[v];
+  std::vector<DirectedEdge> edges(m.triangles.size() * 3);
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+      for (int c = 0; c < 3; ++c) {
+        const std::uint32_t a = m.triangles[t][c], b = m.triangles[t][(c + 1) % 3];
+        edges[fill[std::min(a, b)]++] = {std::min(a, b), std::max(a, b), t, a < b};
+      }
+  }
+  for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+    if (start[v + 1] - start[v] > 32) {  // the centre of a large fan: no quadratic sort
+      std::stable_sort(edges.begin() + start[v], edges.begin() + start[v + 1], [](const DirectedEdge& x, const DirectedEdge& y) { return x.hi < y.hi; });
+      continue;
     }
-  // Made in facet order, so a stable sort by the edge keeps each edge's facets in that order;
-  // std::sort with the facet as a third key fell back to heapsort on this input (2-3x slower).
-  std::stable_sort(edges.begin(), edges.end(), [](const DirectedEdge& x, const DirectedEdge& y) { return x.key() < y.key(); });
+    for (std::uint32_t i = start[v] + 1; i < start[v + 1]; ++i) {
+      const DirectedEdge e = edges[i];
+      std::uint32_t j = i;
+      for (; j > start[v] && edges[j - 1].hi > e.hi; --j) edges[j] = edges[j - 1];
+      edges[j] = e;
+    }
+  }
   return edges;
 }
 

@@ -419,6 +419,39 @@ TEST(Validation, DuplicateFacetsAreNamed) {
   }
 }
 
+// An edge of four facets at the centre of a cone's base (a fan of 48 facets: its edges are sorted
+// by stable_sort, a small vertex's by insertion) is named by its first two facets in file order,
+// whichever order the file has.
+TEST(Validation, ANonManifoldEdgeIsNamedByItsFirstFacets) {
+  const auto fin = tetrahedron({0, 0, 0}, {1, 0, 0}, {0.5, 0.2, -1}, {0.5, -0.2, -1});
+  for (const bool reversed : {false, true}) {
+    auto m = welded(merged(cone({0, 0, 0}, 1, 1, 48), fin));
+    if (reversed) std::reverse(m.triangles.begin(), m.triangles.end());
+    Body b = make_body(m, 1, "fin.stl");
+    const auto at = [&](const Vec3& p) { return std::uint32_t(std::find(m.vertices.begin(), m.vertices.end(), p) - m.vertices.begin()); };
+    const std::uint32_t centre = at({0, 0, 0}), rim = at({1, 0, 0});
+    std::vector<std::uint32_t> on_edge;
+    std::size_t at_centre = 0;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      const auto& tri = m.triangles[t];
+      const bool c = std::count(tri.begin(), tri.end(), centre), r = std::count(tri.begin(), tri.end(), rim);
+      at_centre += c;
+      if (c && r) on_edge.push_back(b.mesh.facet[t]);
+    }
+    ASSERT_EQ(on_edge.size(), 4u);
+    ASSERT_GT(2 * at_centre, 32u) << "the fan's edges take the stable_sort";
+    std::string message = "no error";
+    try {
+      geometry::check_topology(b, nullptr);
+    } catch (const Error& e) {
+      message = e.what();
+    }
+    const std::string want = "shared by 4 facets (facet " + std::to_string(on_edge[0]) + ", facet " + std::to_string(on_edge[1]) + ", ...)";
+    EXPECT_NE(message.find("fin.stl: non-manifold edge"), std::string::npos) << message;
+    EXPECT_NE(message.find(want), std::string::npos) << message << " -- want " << want;
+  }
+}
+
 TEST(Validation, SelfIntersectionIsAnError) {
   // Two interpenetrating cubes merged into one body.
   auto m = merged(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5}));
