@@ -113,7 +113,7 @@ class ExactVolume {
   }
 
  private:
-  using u128_t = unsigned __int128;
+  __extension__ using u128_t = unsigned __int128;  // GCC and Clang; __extension__: no -Wpedantic warning
   struct Coordinate {
     std::uint64_t mantissa = 0;
     int exponent = 0;
