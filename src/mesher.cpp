@@ -17,6 +17,7 @@
 #include <numeric>
 #include <optional>
 #include <stdexcept>
+#include <tuple>
 
 #include <unistd.h>
 #include <cmath>
@@ -49,11 +50,11 @@ class StageClock {
 };
 
 void model_bounds(const std::vector<Body>& bodies, Vec3& lo, Vec3& hi) {
-  lo = bodies.front().mesh.vertices.front();
-  hi = lo;
-  for (const auto& b : bodies)
-    for (const auto& v : b.mesh.vertices)
-      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  std::tie(lo, hi) = geometry::vertex_bounds(bodies.front().mesh);
+  for (const auto& b : bodies) {
+    const auto [l, h] = geometry::vertex_bounds(b.mesh);
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], l[a]), hi[a] = std::max(hi[a], h[a]);
+  }
 }
 
 // Runs [begin, end) of cells along the x row (j, k) whose low node lies inside, by the x-line walk.

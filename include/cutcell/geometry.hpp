@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <memory>
+#include <utility>
 #include <vector>
 
 namespace cutcell::geometry {
@@ -20,6 +21,8 @@ struct BodyCheck {
 // coordinate offsets do not cost digits).
 double enclosed_volume(const TriangleMesh& mesh);
 double surface_area(const TriangleMesh& mesh);
+// The smallest and largest coordinates of the mesh's vertices (it has one at least).
+std::pair<Vec3, Vec3> vertex_bounds(const TriangleMesh& mesh);
 
 // "; " and the advice to repair the model, for a body read from a file; nothing for a union's body
 // (see Body::is_union: the caller says what to do about the union).

@@ -55,13 +55,6 @@ constexpr std::ptrdiff_t kCutoff = 2000;
 using Axes = std::array<int, 3>;
 
 // The box of a mesh's vertices (it has one at least).
-std::pair<Vec3, Vec3> vertex_bounds(const TriangleMesh& m) {
-  Vec3 lo = m.vertices.front(), hi = lo;
-  for (const auto& v : m.vertices)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
-  return {lo, hi};
-}
-
 Axes box_axes(const TriangleMesh& m) {
   std::array<double, 3> extents{};
   const auto [lo, hi] = vertex_bounds(m);

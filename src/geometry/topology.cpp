@@ -181,6 +181,13 @@ double enclosed_volume(const TriangleMesh& m) {
   return exact.to_double(exact.six_volume(all));
 }
 
+std::pair<Vec3, Vec3> vertex_bounds(const TriangleMesh& m) {
+  Vec3 lo = m.vertices.front(), hi = lo;
+  for (const auto& v : m.vertices)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  return {lo, hi};
+}
+
 double surface_area(const TriangleMesh& m) {
   double a = 0;
   for (const auto& t : m.triangles)

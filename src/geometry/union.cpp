@@ -428,10 +428,8 @@ struct Bounds {
 };
 
 Bounds bounds_of(const TriangleMesh& m) {
-  Bounds b{m.vertices.front(), m.vertices.front()};
-  for (const auto& v : m.vertices)
-    for (int a = 0; a < 3; ++a) b.lo[a] = std::min(b.lo[a], v[a]), b.hi[a] = std::max(b.hi[a], v[a]);
-  return b;
+  const auto [lo, hi] = vertex_bounds(m);
+  return {lo, hi};
 }
 
 std::string format_point(const Vec3& v) {

@@ -31,9 +31,7 @@ const Body& pulley() {
 }
 
 Grid grid_for(const Body& b, std::int64_t cells) {
-  Vec3 lo = b.mesh.vertices[0], hi = lo;
-  for (const auto& v : b.mesh.vertices)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  const auto [lo, hi] = geometry::vertex_bounds(b.mesh);
   GridRequest r;
   r.cells = cells;
   return make_grid(r, lo, hi);
