@@ -458,10 +458,7 @@ std::string mends_text(const SliverMends& m) {
 std::size_t TriangleSet::slot_of(const std::array<Vec3, 3>& corners) const {
   std::uint64_t h = 0x9e3779b97f4a7c15ull;
   for (const auto& p : corners)
-    for (const double x : p) {
-      h = (h ^ std::bit_cast<std::uint64_t>(x + 0.0)) * 0xff51afd7ed558ccdull;
-      h ^= h >> 32;
-    }
+    for (const double x : p) h = (h ^ std::bit_cast<std::uint64_t>(x + 0.0)) * 0xff51afd7ed558ccdull, h ^= h >> 32;
   const std::size_t mask = slots_.size() - 1;
   for (std::size_t s = h & mask;; s = (s + 1) & mask)
     if (!slots_[s] || corners_[slots_[s] - 1] == corners) return s;
