@@ -99,20 +99,6 @@ struct SliverMends {
 // A repair of the union's rounding, never of the inputs: the exact checks decide afterwards.
 SliverMends mend_rounding_slivers(TriangleMesh& mesh, double tolerance);
 
-// Triangles by their corners, whichever corner comes first. A hash table: sorting the casting
-// set's 58,000 input triangles took 35 ms beside its corefinement, on a third thread.
-class TriangleSet {
- public:
-  TriangleSet() = default;
-  void insert(const TriangleMesh& mesh);  // all its triangles
-  bool contains(const TriangleMesh& mesh, const Tri& t) const;
-
- private:
-  std::size_t slot_of(const std::array<Vec3, 3>& corners) const;
-  std::vector<std::array<Vec3, 3>> corners_;  // each triangle's, sorted
-  std::vector<std::uint32_t> slots_;          // 1 + an index into corners_, 0 where empty
-};
-
 struct UnionReport {
   struct Group {
     std::string bodies;  // ids joined by '+'
@@ -121,8 +107,9 @@ struct UnionReport {
     std::size_t triangles;
     double exact_volume;  // of the exact (unrounded) union: the midpoint of rigorous interval bounds
                           // (half-width 3e-12 of the volume on the casting set)
-    // The input triangles: a triangle of the union found here was not cut by the union.
-    TriangleSet input_triangles;
+    // The input triangles (corners sorted), sorted: a triangle of the union found here was not
+    // cut by the union.
+    std::vector<std::array<Vec3, 3>> input_triangles;
   };
   std::vector<Group> groups;  // one per set of bodies that were unioned
   // Per body after the union: the index of the input body it is (left alone), or -1 for a union.
@@ -145,7 +132,7 @@ bool any_boxes_meet(const std::vector<Body>& bodies);
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                       int threads = 1, const std::function<void()>& inputs_checked = {});
 
-// Per triangle of `mesh`: 1 where it is not one of `inputs` (see UnionReport::Group).
-std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const TriangleSet& inputs);
+// Per triangle of `mesh`: 1 where it is not one of `sorted_inputs` (see UnionReport::Group).
+std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs);
 
 }  // namespace cutcell::geometry

@@ -19,7 +19,6 @@
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
 
 #include <algorithm>
-#include <bit>
 #include <functional>
 #include <map>
 #include <cmath>
@@ -411,11 +410,13 @@ std::array<Vec3, 3> sorted_corners(const TriangleMesh& m, const Tri& t) {
   return c;
 }
 
-// Every triangle of the group's bodies.
-TriangleSet input_triangles(const std::vector<const Body*>& group) {
-  TriangleSet set;
-  for (const Body* b : group) set.insert(b->mesh);
-  return set;
+// Every triangle of the group's bodies by its corners in sorted order, sorted.
+std::vector<std::array<Vec3, 3>> sorted_input_triangles(const std::vector<const Body*>& group) {
+  std::vector<std::array<Vec3, 3>> out;
+  for (const Body* b : group)
+    for (const auto& t : b->mesh.triangles) out.push_back(sorted_corners(b->mesh, t));
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 struct Bounds {
@@ -453,40 +454,10 @@ std::string mends_text(const SliverMends& m) {
 
 }  // namespace
 
-// Corners compare as doubles (-0 equals 0, as the sort before this table had it): hashed with
-// -0 made 0.
-std::size_t TriangleSet::slot_of(const std::array<Vec3, 3>& corners) const {
-  std::uint64_t h = 0x9e3779b97f4a7c15ull;
-  for (const auto& p : corners)
-    for (const double x : p) h = (h ^ std::bit_cast<std::uint64_t>(x + 0.0)) * 0xff51afd7ed558ccdull, h ^= h >> 32;
-  const std::size_t mask = slots_.size() - 1;
-  for (std::size_t s = h & mask;; s = (s + 1) & mask)
-    if (!slots_[s] || corners_[slots_[s] - 1] == corners) return s;
-}
-
-void TriangleSet::insert(const TriangleMesh& mesh) {
-  std::size_t size = 16;
-  while (size < 2 * (corners_.size() + mesh.triangles.size())) size *= 2;
-  if (size != slots_.size()) {
-    slots_.assign(size, 0);
-    for (std::uint32_t i = 0; i < corners_.size(); ++i) slots_[slot_of(corners_[i])] = i + 1;
-  }
-  for (const Tri& t : mesh.triangles) {
-    auto corners = sorted_corners(mesh, t);
-    std::uint32_t& slot = slots_[slot_of(corners)];
-    if (slot) continue;  // there already
-    corners_.push_back(corners);
-    slot = std::uint32_t(corners_.size());
-  }
-}
-
-bool TriangleSet::contains(const TriangleMesh& mesh, const Tri& t) const {
-  return !slots_.empty() && slots_[slot_of(sorted_corners(mesh, t))] != 0;
-}
-
-std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const TriangleSet& inputs) {
+std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs) {
   std::vector<std::uint8_t> changed(mesh.triangles.size());
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) changed[t] = !inputs.contains(mesh, mesh.triangles[t]);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    changed[t] = !std::binary_search(sorted_inputs.begin(), sorted_inputs.end(), sorted_corners(mesh, mesh.triangles[t]));
   return changed;
 }
 
@@ -600,10 +571,10 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     std::string method;
     bool manifold = true;
     ExactMesh exact;
-    TriangleSet inputs;  // what changed_triangles() compares the union with
+    std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
     run_beside(
         threads, [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, method, manifold); },
-        [&] { inputs = input_triangles(group); });
+        [&] { inputs = sorted_input_triangles(group); });
     const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
       if (warn) {
         if (parts.size() == members.size())

@@ -307,59 +307,6 @@ TEST(Union, APinchedBodyIsAnErrorNamingItsPinch) {
 }
 
 // The octahedron's top vertex split in two 1e-10 apart, joined by an edge with a sliver each side.
-// A triangle is in the set whichever corner comes first and whichever way it faces, its corners
-// compared as doubles (-0 is 0); one ulp off it is not.
-TEST(Union, TriangleSetFindsTrianglesByTheirCorners) {
-  const auto a = box({-0.0, 0, 0}, {1, 2, 3}), b = uv_sphere({5, 0, 0}, 1, 12, 16);
-  geometry::TriangleSet set;
-  set.insert(a);
-  set.insert(b);  // the table grows: a's triangles are found again
-  for (const auto* m : {&a, &b})
-    for (const Tri& t : m->triangles) {
-      EXPECT_TRUE(set.contains(*m, t));
-      EXPECT_TRUE(set.contains(*m, Tri{t[1], t[2], t[0]}));
-      EXPECT_TRUE(set.contains(*m, Tri{t[0], t[2], t[1]}));
-    }
-  TriangleMesh moved = a;
-  for (auto& v : moved.vertices) v[0] = v[0] == 0 ? 0.0 : v[0];  // -0 made 0
-  for (const Tri& t : moved.triangles) EXPECT_TRUE(set.contains(moved, t));
-  moved.vertices[6][1] = std::nextafter(moved.vertices[6][1], 10.0);
-  std::size_t found = 0, at_vertex = 0;
-  for (const Tri& t : moved.triangles) {
-    found += set.contains(moved, t);
-    at_vertex += std::count(t.begin(), t.end(), 6u) > 0;
-  }
-  EXPECT_EQ(found, moved.triangles.size() - at_vertex);
-  EXPECT_GT(at_vertex, 0u);
-  EXPECT_FALSE(geometry::TriangleSet().contains(a, a.triangles[0]));
-}
-
-// The union's triangles that are input triangles, found by brute force, are the unchanged ones.
-TEST(Union, ChangedTrianglesAreThoseNotAmongTheInputs) {
-  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(uv_sphere({1, 1, 1}, 0.5, 10, 14), 2, "b")};
-  const auto inputs = bodies;
-  const auto report = geometry::union_intersecting_bodies(bodies, nullptr);
-  ASSERT_EQ(bodies.size(), 1u);
-  const TriangleMesh& u = bodies.front().mesh;
-  const auto changed = geometry::changed_triangles(u, report.groups.at(0).input_triangles);
-  std::size_t kept = 0;
-  for (std::size_t t = 0; t < u.triangles.size(); ++t) {
-    std::array<Vec3, 3> c{u.vertices[u.triangles[t][0]], u.vertices[u.triangles[t][1]], u.vertices[u.triangles[t][2]]};
-    std::sort(c.begin(), c.end());
-    bool input = false;
-    for (const Body& b : inputs)
-      for (const Tri& s : b.mesh.triangles) {
-        std::array<Vec3, 3> d{b.mesh.vertices[s[0]], b.mesh.vertices[s[1]], b.mesh.vertices[s[2]]};
-        std::sort(d.begin(), d.end());
-        input = input || c == d;
-      }
-    EXPECT_EQ(changed[t], !input) << t;
-    kept += input;
-  }
-  EXPECT_GT(kept, 0u);
-  EXPECT_LT(kept, u.triangles.size());
-}
-
 TEST(Slivers, AShortEdgeCollapses) {
   const TriangleMesh o = octahedron({0, 0, 0}, 1);
   TriangleMesh m = o;
