@@ -307,6 +307,32 @@ TEST(Union, APinchedBodyIsAnErrorNamingItsPinch) {
 }
 
 // The octahedron's top vertex split in two 1e-10 apart, joined by an edge with a sliver each side.
+// The union's triangles that are input triangles, found by brute force, are the unchanged ones.
+TEST(Union, ChangedTrianglesAreThoseNotAmongTheInputs) {
+  std::vector<Body> bodies{make_body(box({0, 0, 0}, {1, 1, 1}), 1, "a"), make_body(uv_sphere({1, 1, 1}, 0.5, 10, 14), 2, "b")};
+  const auto inputs = bodies;
+  const auto report = geometry::union_intersecting_bodies(bodies, nullptr);
+  ASSERT_EQ(bodies.size(), 1u);
+  const TriangleMesh& u = bodies.front().mesh;
+  const auto changed = geometry::changed_triangles(u, report.groups.at(0).input_triangles);
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < u.triangles.size(); ++t) {
+    std::array<Vec3, 3> c{u.vertices[u.triangles[t][0]], u.vertices[u.triangles[t][1]], u.vertices[u.triangles[t][2]]};
+    std::sort(c.begin(), c.end());
+    bool input = false;
+    for (const Body& b : inputs)
+      for (const Tri& s : b.mesh.triangles) {
+        std::array<Vec3, 3> d{b.mesh.vertices[s[0]], b.mesh.vertices[s[1]], b.mesh.vertices[s[2]]};
+        std::sort(d.begin(), d.end());
+        input = input || c == d;
+      }
+    EXPECT_EQ(changed[t], !input) << t;
+    kept += input;
+  }
+  EXPECT_GT(kept, 0u);
+  EXPECT_LT(kept, u.triangles.size());
+}
+
 TEST(Slivers, AShortEdgeCollapses) {
   const TriangleMesh o = octahedron({0, 0, 0}, 1);
   TriangleMesh m = o;
