@@ -53,8 +53,6 @@ constexpr std::ptrdiff_t kCutoff = 2000;
 // over the model's: validating the casting set took 0.136 -> 0.106 s on one thread, the pulley
 // 0.071 -> 0.064 s (best of 7; of the six orders, those with this axis in the middle were fastest).
 using Axes = std::array<int, 3>;
-
-// The box of a mesh's vertices (it has one at least).
 Axes box_axes(const TriangleMesh& m) {
   std::array<double, 3> extents{};
   const auto [lo, hi] = vertex_bounds(m);

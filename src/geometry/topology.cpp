@@ -37,7 +37,7 @@ std::string describe_edge(const TriangleMesh& m, std::uint32_t a, std::uint32_t 
 // Every facet's edges sorted by their vertices, each edge's facets in facet order: counted into
 // buckets by the lower vertex, then each bucket sorted by insertion (stable_sort for a fan's
 // centre), which keeps equal edges in the order they came. One std::stable_sort of all of them
-// took 3.7 of the pulley's 23 ms.
+// took 3.7 of the pulley's 23 ms; one per bucket would take a buffer from the heap each time.
 std::vector<DirectedEdge> sorted_edges(const TriangleMesh& m) {
   std::vector<std::uint32_t> start(m.vertices.size() + 1, 0);
   for (const Tri& t : m.triangles)

@@ -141,8 +141,8 @@ TriangleMesh welded(const std::vector<Vec3>& points, const Mesh& sm) {
   std::sort(m.vertices.begin(), m.vertices.end());
   m.vertices.erase(std::unique(m.vertices.begin(), m.vertices.end()), m.vertices.end());
   std::vector<std::uint32_t> index(points.size());
-  for (std::size_t v = 0; v < points.size(); ++v)
-    index[v] = std::uint32_t(std::lower_bound(m.vertices.begin(), m.vertices.end(), points[v]) - m.vertices.begin());
+  for (auto v : sm.vertices())
+    index[v.idx()] = std::uint32_t(std::lower_bound(m.vertices.begin(), m.vertices.end(), points[v.idx()]) - m.vertices.begin());
   for (auto f : sm.faces()) {
     Tri t{};
     int k = 0;
