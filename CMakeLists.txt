@@ -33,6 +33,7 @@ set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 add_library(cutcell_cgal OBJECT
   src/geometry/intersections.cpp
   src/geometry/union.cpp
+  src/geometry/contact_union.cpp
 )
 target_include_directories(cutcell_cgal PRIVATE include src)
 target_link_libraries(cutcell_cgal PRIVATE CGAL::CGAL)

@@ -25,7 +25,8 @@ endif()
 
 add_executable(oracle_tests oracle/exact_oracle.cpp oracle/real_meshes_test.cpp oracle/cgal_reader.cpp
                             oracle/readers_vs_cgal_test.cpp oracle/self_intersections_test.cpp oracle/nearest_double_test.cpp
-                            oracle/union_oracle_test.cpp oracle/halfedge_mesh_test.cpp)
+                            oracle/union_oracle_test.cpp oracle/halfedge_mesh_test.cpp
+                            oracle/contact_union_test.cpp)
 target_include_directories(oracle_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(oracle_tests PRIVATE cutcell_lib CGAL::CGAL GTest::gtest_main)
 target_compile_definitions(oracle_tests PRIVATE CUTCELL_CGAL_DATA="${CGAL_DATA_DIR}/data/meshes"

@@ -19,15 +19,15 @@ using SurfaceMesh = CGAL::Surface_mesh<Kernel::Point_3>;
 // other mesh. add_face() looks each edge up round its vertex and relinks the border as the surface
 // grows: 26-39 ms of the casting set's union for its 58,000 triangles. Vertices and faces keep their
 // input order, edges come in the order add_face() would make them.
-template <class Mesh>
-std::optional<Mesh> closed_halfedge_mesh(const TriangleMesh& m) {
-  using Point = typename Mesh::Point;
+// `point_of(v)` gives the point of vertex v < `vertices`.
+template <class Mesh, class PointOf>
+std::optional<Mesh> closed_halfedge_mesh(std::size_t vertices, const std::vector<Tri>& triangles, const PointOf& point_of) {
   using V = typename Mesh::Vertex_index;
   using H = typename Mesh::Halfedge_index;
-  const std::size_t vertices = m.vertices.size(), corners = 3 * m.triangles.size();
+  const std::size_t corners = 3 * triangles.size();
   // Corner 3t + k stands for the directed edge from triangle t's vertex k to its next.
-  const auto tail = [&](std::size_t c) { return m.triangles[c / 3][c % 3]; };
-  const auto head = [&](std::size_t c) { return m.triangles[c / 3][(c % 3 + 1) % 3]; };
+  const auto tail = [&](std::size_t c) { return triangles[c / 3][c % 3]; };
+  const auto head = [&](std::size_t c) { return triangles[c / 3][(c % 3 + 1) % 3]; };
   std::vector<std::uint32_t> start(vertices + 1, 0), outgoing(corners);
   for (std::size_t c = 0; c < corners; ++c) {
     if (tail(c) >= vertices) return std::nullopt;
@@ -58,9 +58,9 @@ std::optional<Mesh> closed_halfedge_mesh(const TriangleMesh& m) {
   }
   // Sized at once: add_edge() and add_face() grow every property array element by element.
   Mesh sm;
-  sm.reserve(vertices, halfedges / 2, m.triangles.size());
-  for (const auto& v : m.vertices) sm.add_vertex(Point(v[0], v[1], v[2]));
-  sm.resize(vertices, halfedges / 2, m.triangles.size());
+  sm.reserve(vertices, halfedges / 2, triangles.size());
+  for (std::size_t v = 0; v < vertices; ++v) sm.add_vertex(point_of(v));
+  sm.resize(vertices, halfedges / 2, triangles.size());
   for (std::size_t c = 0; c < corners; ++c) {
     const H h(half[c]);
     const auto f = typename Mesh::Face_index(std::uint32_t(c / 3));
@@ -82,6 +82,13 @@ std::optional<Mesh> closed_halfedge_mesh(const TriangleMesh& m) {
     if (around != degree) return std::nullopt;
   }
   return sm;
+}
+
+template <class Mesh>
+std::optional<Mesh> closed_halfedge_mesh(const TriangleMesh& m) {
+  return closed_halfedge_mesh<Mesh>(m.vertices.size(), m.triangles, [&](std::size_t v) {
+    return typename Mesh::Point(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]);
+  });
 }
 
 // Every triangle whose corners are three vertices makes a face, where a halfedge mesh can hold it

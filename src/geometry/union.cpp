@@ -1,11 +1,12 @@
 // Union of intersecting bodies (the paper's "Union" step): corefinement with CGAL's exact kernel
-// where its preconditions hold, Nef polyhedra otherwise (it was measured 50x slower here, so it
+// (of the faces near the contact, see contact_union.hpp) where its preconditions hold, Nef polyhedra otherwise (it was measured 50x slower here, so it
 // is the fallback). Disjoint bodies are left alone.
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
 #include <cutcell/parallel.hpp>
 
 #include "geometry/cgal_mesh.hpp"
+#include "geometry/contact_union.hpp"
 #include "geometry/nearest_double.hpp"
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
@@ -335,13 +336,18 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
       Part u{0, next_order, a.members, {}};
       u.members.insert(u.members.end(), b.members.begin(), b.members.end());
       if (any_meet(a, b)) {
-        // The union goes into the larger operand, in place: CGAL then drops its patches inside the
-        // other and appends the other's patches outside it, where a new mesh would take a copy of
-        // every face of both (casting set: the corefinement 0.22 -> 0.19 s, the same union).
+        // Corefined near the contact only (see contact_union.hpp; casting set: 145 -> 110 ms, the
+        // same triangles); where that refuses, CGAL's union decides, in place into the larger
+        // operand: it then drops that one's patches inside the other and appends the other's
+        // patches outside it, where a new mesh would take a copy of every face of both.
         std::optional<ExactMesh> before;  // b as it was, should the pair have to wait
         if (parts.size() > 2) before = b.mesh;
-        const auto guard = CGAL::parameters::throw_on_self_intersection(!near_checked);
-        if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, b.mesh, guard)) throw std::runtime_error("non-manifold result");
+        if (auto near_contact = detail::union_near_contact(a.mesh, b.mesh, !near_checked)) {
+          b.mesh = std::move(*near_contact);
+        } else {
+          const auto guard = CGAL::parameters::throw_on_self_intersection(!near_checked);
+          if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, b.mesh, guard)) throw std::runtime_error("non-manifold result");
+        }
         if (before && has_pinched_vertex(b.mesh)) {
           b.mesh = std::move(*before);
           pinching.insert({a.order, b.order});  // a and b stay (a corefined, which changes no shape)

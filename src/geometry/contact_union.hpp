@@ -1,0 +1,27 @@
+#pragma once
+// The union of two closed exact meshes corefined only where they are near each other (only for
+// the CGAL translation units).
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <optional>
+
+namespace cutcell::geometry::detail {
+
+using ExactKernel = CGAL::Exact_predicates_exact_constructions_kernel;
+using ExactMesh = CGAL::Surface_mesh<ExactKernel::Point_3>;
+
+// The union of `a` and `b` (each closed, oriented, a 2-manifold without pinched vertices, free of
+// self-intersections where it is near the other): the faces whose boxes meet a box of the other
+// mesh's faces are corefined by CGAL, each patch between intersection edges is classified by
+// exact predicates at one of its intersection edges (or by CGAL's side test of the other mesh
+// where it has none), and the faces far from the other mesh are kept or dropped with the patch
+// they belong to. CGAL's corefine_and_compute_union costs about the size of both meshes whatever
+// their contact (casting set: 142 of 190 ms with the operands 1e5 apart); this costs about the
+// size of the contact.
+// None where the result would not be a closed 2-manifold (bodies touching along an edge or at a
+// point, a patch whose edges disagree): the caller then asks CGAL's union, which decides.
+// `check_self_intersections`: CGAL tests the faces it corefines and throws.
+std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections);
+
+}  // namespace cutcell::geometry::detail

@@ -1,0 +1,119 @@
+// The union corefined only near the contact (src/geometry/contact_union.cpp) against CGAL's
+// corefine_and_compute_union on the whole meshes: the same exact volume, the same triangles once
+// rounded, a closed valid mesh; and none where CGAL's union is not a manifold either.
+#include "geometry/cgal_mesh.hpp"
+#include "geometry/contact_union.hpp"
+#include "shapes.hpp"
+
+#include <cutcell/mesher.hpp>
+
+#include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/boost/graph/helpers.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <string>
+#include <vector>
+
+namespace cutcell::geometry {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using detail::ExactMesh;
+using namespace cutcell::test;
+
+ExactMesh exact(const TriangleMesh& m) { return detail::halfedge_mesh<ExactMesh>(m); }
+
+// Each face by its corners rounded to doubles, the corners from the smallest, the faces sorted.
+std::vector<std::array<Vec3, 3>> rounded_faces(const ExactMesh& m) {
+  std::vector<std::array<Vec3, 3>> out;
+  for (auto f : m.faces()) {
+    std::array<Vec3, 3> c;
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
+      const auto& p = m.point(v);
+      c[k++] = {CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z())};
+    }
+    std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+    out.push_back(c);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// `a` and `b` united both ways; `same_triangles`: the triangulations must agree too (they do
+// where no split face has four cocircular points, whose Delaunay triangulation depends on the
+// order CGAL meets them in).
+void expect_same_as_cgal(const TriangleMesh& a, const TriangleMesh& b, bool same_triangles = true) {
+  const ExactMesh ea = exact(a), eb = exact(b);
+  const auto near_contact = detail::union_near_contact(ea, eb, true);
+  ASSERT_TRUE(near_contact) << "the union near the contact refused a union CGAL can make";
+  ExactMesh ca = ea, cb = eb, whole;
+  ASSERT_TRUE(PMP::corefine_and_compute_union(ca, cb, whole));
+  EXPECT_TRUE(CGAL::is_valid_polygon_mesh(*near_contact));
+  EXPECT_TRUE(CGAL::is_closed(*near_contact));
+  EXPECT_FALSE(PMP::does_self_intersect(*near_contact));
+  EXPECT_TRUE(PMP::volume(*near_contact) == PMP::volume(whole)) << CGAL::to_double(PMP::volume(*near_contact)) << " vs "
+                                                                << CGAL::to_double(PMP::volume(whole));
+  if (same_triangles) EXPECT_EQ(rounded_faces(*near_contact), rounded_faces(whole));
+}
+
+TEST(ContactUnion, CrossingBoxes) {
+  expect_same_as_cgal(box({0, 0, 0}, {2, 2, 2}), transformed(box({-1, -1, -1}, {1, 1, 1}), rotation({1, 2, 3}, 0.7), {2, 1.5, 1.2}));
+}
+
+TEST(ContactUnion, SphereThroughAFace) {
+  expect_same_as_cgal(box({0, 0, 0}, {2, 2, 2}), uv_sphere({1.1, 0.9, 2.05}, 0.8, 12, 24));
+  expect_same_as_cgal(uv_sphere({1.1, 0.9, 2.05}, 0.8, 12, 24), box({0, 0, 0}, {2, 2, 2}));
+}
+
+TEST(ContactUnion, TorusAndSphere) {
+  expect_same_as_cgal(torus({0, 0, 0}, 2, 0.6, 16, 32), uv_sphere({2, 0.3, 0.2}, 0.9, 14, 28));
+}
+
+// Faces on the same planes, facing the same way: one copy of the common part stays.
+TEST(ContactUnion, CoplanarFacesFacingTheSameWay) {
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.25, 0}, {1.5, 0.75, 1}), false);
+}
+
+// Faces on one plane facing each other (bodies touching over a face): both copies go.
+TEST(ContactUnion, FacesAgainstEachOther) {
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), box({1, 0.25, 0.25}, {2, 0.75, 0.75}), false);
+}
+
+// A body of `a` inside `b` without touching it (classified by CGAL's side test) beside one that
+// crosses it, and one apart from both.
+TEST(ContactUnion, HeldApartAndCrossingComponents) {
+  const TriangleMesh a = merged(merged(box({1.5, 1.5, 1.5}, {2.5, 2.5, 2.5}), box({3, 1, 1}, {5, 2, 2})), box({7, 0, 0}, {8, 1, 1}));
+  expect_same_as_cgal(a, box({0, 0, 0}, {4, 4, 4}));
+  expect_same_as_cgal(box({0, 0, 0}, {4, 4, 4}), a);
+}
+
+// Touching along an edge only: the union is not a manifold, and the caller must ask CGAL.
+TEST(ContactUnion, RefusesBodiesTouchingAlongAnEdge) {
+  EXPECT_FALSE(detail::union_near_contact(exact(box({0, 0, 0}, {1, 1, 1})), exact(box({1, 1, 0}, {2, 2, 1})), true));
+}
+
+// The casting set's two disjoint classes (see union.cpp's disjoint_classes): bosses, sprue, ribs
+// and gates against the plate and the runner.
+TEST(ContactUnion, CastingSet) {
+  const std::string dir = std::string(CUTCELL_SOURCE_DIR) + "/reference_models/casting/";
+  std::vector<std::string> files;
+  for (const char* name : {"boss_1", "boss_2", "boss_3", "boss_4", "gate_1", "gate_2", "gate_3", "plate", "rib_1", "rib_2", "rib_3", "rib_4",
+                           "runner", "sprue"})
+    files.push_back(dir + name + ".stl");
+  const auto bodies = read_bodies(files, Reporter{}, 1);
+  TriangleMesh held, holder;
+  for (const Body& b : bodies) {
+    const bool plate_or_runner = b.source.find("plate") != std::string::npos || b.source.find("runner") != std::string::npos;
+    TriangleMesh& m = plate_or_runner ? holder : held;
+    m = merged(m, b.mesh);
+  }
+  expect_same_as_cgal(holder, held);
+}
+
+}  // namespace
+}  // namespace cutcell::geometry
