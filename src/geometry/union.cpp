@@ -1,6 +1,7 @@
 // Union of intersecting bodies (the paper's "Union" step): corefinement with CGAL's exact kernel
-// (of the faces near the contact, see contact_union.hpp) where its preconditions hold, Nef polyhedra otherwise (it was measured 50x slower here, so it
-// is the fallback). Disjoint bodies are left alone.
+// (of the faces near the contact, see contact_union.hpp) where its preconditions hold, Nef
+// polyhedra otherwise (it was measured 50x slower here, so it is the fallback). Disjoint bodies
+// are left alone.
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
 #include <cutcell/parallel.hpp>
