@@ -19,10 +19,26 @@
 #include <vector>
 
 namespace cutcell::geometry::detail {
+
+Side side_at_edge(const ExactPoint& p, const ExactPoint& q, const ExactPoint& r, const ExactPoint& s1, const ExactPoint& s2) {
+  // Positive: y lies on the outer side of the face (p, q, x).
+  const auto turn = [&](const ExactPoint& x, const ExactPoint& y) { return CGAL::orientation(p, q, x, y); };
+  const auto along = [&](const ExactPoint& s) { return turn(s, r) == CGAL::COPLANAR && CGAL::coplanar_orientation(p, q, s, r) == CGAL::POSITIVE; };
+  if (along(s1)) return Side::on_same;
+  if (along(s2)) return Side::on_opposite;
+  const bool inner1 = turn(s1, r) == CGAL::NEGATIVE;  // inner side of the face (p, q, s1)
+  const bool inner2 = turn(s2, r) == CGAL::POSITIVE;  // inner side of the face (q, p, s2)
+  switch (turn(s1, s2)) {
+    case CGAL::NEGATIVE: return inner1 && inner2 ? Side::inside : Side::outside;  // a convex edge
+    case CGAL::POSITIVE: return inner1 || inner2 ? Side::inside : Side::outside;  // a reflex edge
+    default: return inner1 ? Side::inside : Side::outside;                          // a flat one
+  }
+}
+
 namespace {
 
 namespace PMP = CGAL::Polygon_mesh_processing;
-using Point = ExactKernel::Point_3;
+using Point = ExactPoint;
 using V = ExactMesh::Vertex_index;
 using H = ExactMesh::Halfedge_index;
 using F = ExactMesh::Face_index;
@@ -135,28 +151,6 @@ std::optional<Part> part_of(const ExactMesh& m, const std::vector<std::uint8_t>&
     if (part.mesh.add_face(copy[h.idx()], copy[m.next(h).idx()], copy[m.prev(h).idx()]) == ExactMesh::null_face()) return std::nullopt;
   }
   return part;
-}
-
-// Where a face lies against the other mesh's volume.
-enum class Side : std::uint8_t { unknown, outside, inside, on_same, on_opposite };  // on_*: on a face of the other, facing its way or not
-
-// The side of the other mesh's volume that a face lies on next to one of its edges on the other
-// mesh: the edge runs p -> q in the face, whose third corner is r; the other mesh's face with
-// p -> q has its third corner at s1, the one with q -> p at s2. Seen along the edge, the other
-// volume is the wedge from s1's half-plane to s2's on the inner side of both faces.
-Side side_at_edge(const Point& p, const Point& q, const Point& r, const Point& s1, const Point& s2) {
-  // Positive: y lies on the outer side of the face (p, q, x).
-  const auto turn = [&](const Point& x, const Point& y) { return CGAL::orientation(p, q, x, y); };
-  const auto along = [&](const Point& s) { return turn(s, r) == CGAL::COPLANAR && CGAL::coplanar_orientation(p, q, s, r) == CGAL::POSITIVE; };
-  if (along(s1)) return Side::on_same;
-  if (along(s2)) return Side::on_opposite;
-  const bool inner1 = turn(s1, r) == CGAL::NEGATIVE;  // inner side of the face (p, q, s1)
-  const bool inner2 = turn(s2, r) == CGAL::POSITIVE;  // inner side of the face (q, p, s2)
-  switch (turn(s1, s2)) {
-    case CGAL::NEGATIVE: return inner1 && inner2 ? Side::inside : Side::outside;  // a convex edge
-    case CGAL::POSITIVE: return inner1 || inner2 ? Side::inside : Side::outside;  // a reflex edge
-    default: return inner1 ? Side::inside : Side::outside;                          // a flat one
-  }
 }
 
 std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {

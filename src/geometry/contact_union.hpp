@@ -4,12 +4,14 @@
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <cstdint>
 #include <optional>
 
 namespace cutcell::geometry::detail {
 
 using ExactKernel = CGAL::Exact_predicates_exact_constructions_kernel;
-using ExactMesh = CGAL::Surface_mesh<ExactKernel::Point_3>;
+using ExactPoint = ExactKernel::Point_3;
+using ExactMesh = CGAL::Surface_mesh<ExactPoint>;
 
 // The union of `a` and `b` (each closed, oriented, a 2-manifold without pinched vertices, free of
 // self-intersections where it is near the other): the faces whose boxes meet a box of the other
@@ -23,5 +25,14 @@ using ExactMesh = CGAL::Surface_mesh<ExactKernel::Point_3>;
 // point, a patch whose edges disagree): the caller then asks CGAL's union, which decides.
 // `check_self_intersections`: CGAL tests the faces it corefines and throws.
 std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections);
+
+// Where a face lies against the other mesh's volume: on_* on a face of it, facing its way or not.
+enum class Side : std::uint8_t { unknown, outside, inside, on_same, on_opposite };
+
+// The side of the other mesh's volume that a face lies on next to one of its edges on the other
+// mesh: the edge runs p -> q in the face, whose third corner is r; the other mesh's face with
+// p -> q has its third corner at s1, the one with q -> p at s2. Seen along the edge, the other
+// volume is the wedge from s1's half-plane to s2's on the inner side of both faces.
+Side side_at_edge(const ExactPoint& p, const ExactPoint& q, const ExactPoint& r, const ExactPoint& s1, const ExactPoint& s2);
 
 }  // namespace cutcell::geometry::detail

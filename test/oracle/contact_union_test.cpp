@@ -61,6 +61,59 @@ void expect_same_as_cgal(const TriangleMesh& a, const TriangleMesh& b, bool same
   if (same_triangles) EXPECT_EQ(rounded_faces(*near_contact), rounded_faces(whole));
 }
 
+// The prism over a counter-clockwise triangle of the xy plane, from z0 to z1.
+TriangleMesh prism(const std::array<std::array<double, 2>, 3>& t, double z0, double z1) {
+  TriangleMesh m;
+  for (const double z : {z0, z1})
+    for (const auto& p : t) m.vertices.push_back({p[0], p[1], z});
+  m.triangles = {{0, 2, 1}, {3, 4, 5}};
+  for (std::uint32_t i = 0; i < 3; ++i) {
+    const std::uint32_t j = (i + 1) % 3;
+    m.triangles.push_back({i, j, j + 3});
+    m.triangles.push_back({i, j + 3, i + 3});
+  }
+  return m;
+}
+
+// The edge runs along z from the origin; the other volume's faces there leave it towards s1 and
+// s2 (the face with the edge's direction first towards s1).
+detail::Side side(const Vec3& r, const Vec3& s1, const Vec3& s2) {
+  const auto point = [](const Vec3& v) { return detail::ExactPoint(v[0], v[1], v[2]); };
+  return detail::side_at_edge(point({0, 0, 0}), point({0, 0, 1}), point(r), point(s1), point(s2));
+}
+
+TEST(ContactUnion, SideAtAConvexEdge) {  // the other volume is x > 0, y < 0 near the edge
+  using detail::Side;
+  const Vec3 s1{1, 0, 0.5}, s2{0, -1, 0.3};
+  EXPECT_EQ(side({1, -1, 0.5}, s1, s2), Side::inside);
+  EXPECT_EQ(side({-1, 1, 0.5}, s1, s2), Side::outside);
+  EXPECT_EQ(side({1, 1, 0.5}, s1, s2), Side::outside);     // inside the plane of one face only
+  EXPECT_EQ(side({-1, -1, 0.2}, s1, s2), Side::outside);
+  EXPECT_EQ(side({-1, 0, 0.5}, s1, s2), Side::outside);    // in s1's plane, the other way
+  EXPECT_EQ(side({2, 0, 0.1}, s1, s2), Side::on_same);     // on s1's face, facing its way
+  EXPECT_EQ(side({0, -3, 0.9}, s1, s2), Side::on_opposite);  // on s2's face, facing against it
+}
+
+TEST(ContactUnion, SideAtAReflexEdge) {  // the other volume is all but x > 0, y > 0 near the edge
+  using detail::Side;
+  const Vec3 s1{1, 0, 0.5}, s2{0, 1, 0.3};
+  EXPECT_EQ(side({1, 1, 0.5}, s1, s2), Side::outside);
+  EXPECT_EQ(side({-1, -1, 0.5}, s1, s2), Side::inside);
+  EXPECT_EQ(side({1, -1, 0.5}, s1, s2), Side::inside);  // outside the plane of one face only
+  EXPECT_EQ(side({-1, 1, 0.5}, s1, s2), Side::inside);
+  EXPECT_EQ(side({-1, 0, 0.5}, s1, s2), Side::inside);  // in s1's plane, the other way
+  EXPECT_EQ(side({3, 0, 0.7}, s1, s2), Side::on_same);
+}
+
+TEST(ContactUnion, SideAtAFlatEdge) {  // a face split along the edge: the other volume is y < 0
+  using detail::Side;
+  const Vec3 s1{1, 0, 0.5}, s2{-1, 0, 0.3};
+  EXPECT_EQ(side({0.3, -1, 0.5}, s1, s2), Side::inside);
+  EXPECT_EQ(side({-0.3, 1, 0.5}, s1, s2), Side::outside);
+  EXPECT_EQ(side({5, 0, 0.5}, s1, s2), Side::on_same);
+  EXPECT_EQ(side({-5, 0, 0.5}, s1, s2), Side::on_opposite);
+}
+
 TEST(ContactUnion, CrossingBoxes) {
   expect_same_as_cgal(box({0, 0, 0}, {2, 2, 2}), transformed(box({-1, -1, -1}, {1, 1, 1}), rotation({1, 2, 3}, 0.7), {2, 1.5, 1.2}));
 }
@@ -72,6 +125,14 @@ TEST(ContactUnion, SphereThroughAFace) {
 
 TEST(ContactUnion, TorusAndSphere) {
   expect_same_as_cgal(torus({0, 0, 0}, 2, 0.6, 16, 32), uv_sphere({2, 0.3, 0.2}, 0.9, 14, 28));
+}
+
+// A face through two edges of the other body (the plane x = y through a box's vertical edges):
+// there the other's two faces make a convex edge, not a split face's flat one.
+TEST(ContactUnion, FaceThroughEdges) {
+  const TriangleMesh wedge = prism({{{-0.5, -0.5}, {1.5, -0.5}, {1.5, 1.5}}}, -0.5, 1.5);
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), wedge, false);
+  expect_same_as_cgal(wedge, box({0, 0, 0}, {1, 1, 1}), false);
 }
 
 // Faces on the same planes, facing the same way: one copy of the common part stays.
@@ -90,6 +151,12 @@ TEST(ContactUnion, HeldApartAndCrossingComponents) {
   const TriangleMesh a = merged(merged(box({1.5, 1.5, 1.5}, {2.5, 2.5, 2.5}), box({3, 1, 1}, {5, 2, 2})), box({7, 0, 0}, {8, 1, 1}));
   expect_same_as_cgal(a, box({0, 0, 0}, {4, 4, 4}));
   expect_same_as_cgal(box({0, 0, 0}, {4, 4, 4}), a);
+}
+
+// Nothing near the other (no faces to corefine): the side test alone decides.
+TEST(ContactUnion, OneInsideTheOtherApart) {
+  expect_same_as_cgal(box({1, 1, 1}, {2, 2, 2}), box({0, 0, 0}, {4, 4, 4}));
+  expect_same_as_cgal(box({0, 0, 0}, {4, 4, 4}), box({1, 1, 1}, {2, 2, 2}));
 }
 
 // Touching along an edge only: the union is not a manifold, and the caller must ask CGAL.
