@@ -160,17 +160,17 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
 
 void join(std::vector<std::uint32_t>& parent, std::uint32_t x, std::uint32_t y) { parent[find_root(parent, x)] = find_root(parent, y); }
 
-// One mesh of the two: its faces far from the other (nodes 0 .. faces of `whole`, by index; the
-// near ones unused) and those of its corefined part (nodes after them), joined into patches that
-// no edge on the other mesh's surface crosses.
+// One mesh of the two: its faces far from the other (slots 0 .. faces of `whole`, by index; the
+// near ones unused) and those of its corefined part (the slots after them), joined into patches
+// that no edge on the other mesh's surface crosses.
 struct Operand {
   const ExactMesh& whole;
   const std::vector<std::uint8_t>& near;
   Part& part;
   OnOther on_other;
-  std::vector<std::uint32_t> parent;  // per node, for the patches
+  std::vector<std::uint32_t> parent;  // per slot, for the patches
 
-  std::uint32_t node(F part_face) const { return std::uint32_t(whole.num_faces() + part_face.idx()); }
+  std::uint32_t slot(F part_face) const { return std::uint32_t(whole.num_faces() + part_face.idx()); }
 };
 
 // Joins the faces of `o` into patches; false where the part's border does not match the whole.
@@ -189,15 +189,15 @@ bool join_patches(Operand& o) {
       if (std::max(p.source(border).idx(), p.target(border).idx()) >= o.part.origin.size()) return false;
       const auto [k, found] = CGAL::halfedge(o.part.origin[p.source(border).idx()], o.part.origin[p.target(border).idx()], w);
       if (!found || o.near[w.face(k).idx()]) return false;
-      join(o.parent, w.face(k).idx(), o.node(p.face(p.opposite(border))));
+      join(o.parent, w.face(k).idx(), o.slot(p.face(p.opposite(border))));
     } else if (!o.on_other[e]) {
-      join(o.parent, o.node(p.face(h)), o.node(p.face(r)));
+      join(o.parent, o.slot(p.face(h)), o.slot(p.face(r)));
     }
   }
   return true;
 }
 
-// Per node of `o`, the side of the other mesh's volume its patch lies on: from one edge of the
+// Per slot of `o`, the side of the other mesh's volume its patch lies on: from one edge of the
 // patch on the other mesh (and CGAL's side test for patches without one); none where the other
 // mesh lacks an edge this one has there. The patches are classified at one edge each: every edge
 // of a patch tells the same (its faces meet the other surface at its edges only), and the exact
@@ -213,7 +213,7 @@ std::optional<std::vector<Side>> sides_of_patches(Operand& o, const Operand& oth
   for (const E e : p.edges()) {
     if (!o.on_other[e]) continue;
     for (const H h : {p.halfedge(e), p.opposite(p.halfedge(e))}) {
-      Side& patch = side[find_root(o.parent, o.node(p.face(h)))];
+      Side& patch = side[find_root(o.parent, o.slot(p.face(h)))];
       if (patch != Side::unknown) continue;
       const V s = other_vertex(p.source(h)), t = other_vertex(p.target(h));
       if (s == V() || t == V()) return std::nullopt;
@@ -238,7 +238,7 @@ std::optional<std::vector<Side>> sides_of_patches(Operand& o, const Operand& oth
   for (const F f : o.whole.faces())
     if (!o.near[f.idx()] && !test(o.whole, f, side[find_root(o.parent, f.idx())])) return std::nullopt;
   for (const F f : p.faces())
-    if (!test(p, f, side[find_root(o.parent, o.node(f))])) return std::nullopt;
+    if (!test(p, f, side[find_root(o.parent, o.slot(f))])) return std::nullopt;
   for (std::size_t n = 0; n < side.size(); ++n) side[n] = side[find_root(o.parent, std::uint32_t(n))];
   return side;
 }
@@ -294,7 +294,7 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
       add(c);
     }
     for (const F f : o.part.mesh.faces()) {
-      if (!keep(i, sides[i][o.node(f)])) continue;
+      if (!keep(i, sides[i][o.slot(f)])) continue;
       std::array<std::uint32_t, 3> c{};
       int k = 0;
       for (const V v : CGAL::vertices_around_face(o.part.mesh.halfedge(f), o.part.mesh)) c[k++] = id_in_part(i, v);
