@@ -89,31 +89,24 @@ struct NodeVisitor : PMP::Corefinement::Default_visitor<ExactMesh> {
 // (what a corefinement may cut).
 std::array<std::vector<std::uint8_t>, 2> faces_near_each_other(const ExactMesh& a, const ExactMesh& b) {
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
-  const auto boxes_of = [](const ExactMesh& m, CGAL::Bbox_3& all) {
-    std::vector<CGAL::Bbox_3> at(m.num_vertices());  // each point's once: a lazy point's box is not stored
-    for (const V v : m.vertices()) at[v.idx()] = m.point(v).bbox();
+  const auto bounds_of = [](const ExactMesh& m) {
+    CGAL::Bbox_3 all;
+    for (const V v : m.vertices()) all += m.point(v).bbox();
+    return all;
+  };
+  // Boxes only of the faces within the other mesh's box: a box of every face of the casting set's
+  // 58,000 was 3 MB of fresh pages, a page fault each 4 KiB (10 ms).
+  const auto boxes_within = [](const ExactMesh& m, const CGAL::Bbox_3& other) {
     std::vector<Box> out;
-    out.reserve(m.number_of_faces());
     for (const F f : m.faces()) {
       const H h = m.halfedge(f);
-      const CGAL::Bbox_3 box = at[m.target(h).idx()] + at[m.target(m.next(h)).idx()] + at[m.source(h).idx()];
-      all += box;
-      out.emplace_back(box, std::uint32_t(f.idx()));
+      const CGAL::Bbox_3 box = m.point(m.target(h)).bbox() + m.point(m.target(m.next(h))).bbox() + m.point(m.source(h)).bbox();
+      if (CGAL::do_overlap(box, other)) out.emplace_back(box, std::uint32_t(f.idx()));
     }
     return out;
   };
-  CGAL::Bbox_3 all_a, all_b;
-  std::vector<Box> boxes_a = boxes_of(a, all_a), boxes_b = boxes_of(b, all_b);
-  // Only the boxes within the other mesh's box are swept.
-  const auto keep_within = [](std::vector<Box>& boxes, const CGAL::Bbox_3& other) {
-    std::erase_if(boxes, [&](const Box& x) {
-      for (int d = 0; d < 3; ++d)
-        if (x.max_coord(d) < other.min(d) || other.max(d) < x.min_coord(d)) return true;
-      return false;
-    });
-  };
-  keep_within(boxes_a, all_b);
-  keep_within(boxes_b, all_a);
+  const CGAL::Bbox_3 all_a = bounds_of(a), all_b = bounds_of(b);
+  std::vector<Box> boxes_a = boxes_within(a, all_b), boxes_b = boxes_within(b, all_a);
   std::array<std::vector<std::uint8_t>, 2> near{std::vector<std::uint8_t>(a.num_faces()), std::vector<std::uint8_t>(b.num_faces())};
   CGAL::box_intersection_d(boxes_a.begin(), boxes_a.end(), boxes_b.begin(), boxes_b.end(),
                            [&](const Box& x, const Box& y) { near[0][x.info()] = near[1][y.info()] = 1; });
@@ -308,8 +301,9 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
 
 }  // namespace
 
-std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections) {
-  const auto near = faces_near_each_other(a, b);
+std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& given) {
+  const bool fits = given[0] && given[1] && given[0]->size() == a.num_faces() && given[1]->size() == b.num_faces();
+  const auto near = fits ? std::array{*given[0], *given[1]} : faces_near_each_other(a, b);
   auto part_a = part_of(a, near[0]);
   auto part_b = part_of(b, near[1]);
   if (!part_a || !part_b) return std::nullopt;

@@ -4,8 +4,10 @@
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <array>
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 namespace cutcell::geometry::detail {
 
@@ -23,8 +25,12 @@ using ExactMesh = CGAL::Surface_mesh<ExactPoint>;
 // size of the contact.
 // None where the result would not be a closed 2-manifold (bodies touching along an edge or at a
 // point, a patch whose edges disagree): the caller then asks CGAL's union, which decides.
-// `check_self_intersections`: CGAL tests the faces it corefines and throws.
-std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections);
+// `check_self_intersections`: CGAL tests the faces it corefines and throws. `near`, where given:
+// per face of `a` and of `b` (by index), flags that hold at least the faces whose boxes meet a
+// face box of the other (surface_contacts' flags for meshes of input bodies), so that they need
+// not be found again (10 ms on the casting set: the boxes of 58,000 lazy points' faces).
+using NearFaces = std::array<const std::vector<std::uint8_t>*, 2>;
+std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near = {});
 
 // Where a face lies against the other mesh's volume: on_* on a face of it, facing its way or not.
 enum class Side : std::uint8_t { unknown, outside, inside, on_same, on_opposite };

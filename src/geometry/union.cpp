@@ -305,13 +305,18 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
       std::size_t triangles, order;
       std::vector<std::size_t> members;
       ExactMesh mesh;
+      std::vector<std::uint8_t> near;  // per face, of a part of input bodies: their `near` flags
     };
     std::vector<Part> parts;
     for (auto& members : disjoint_classes(group, meets)) {
       std::size_t triangles = 0;
-      for (const std::size_t b : members) triangles += group[b]->mesh.triangles.size();
+      std::vector<std::uint8_t> near_faces;  // in the order to_exact() puts the faces
+      for (const std::size_t b : members) {
+        triangles += group[b]->mesh.triangles.size();
+        near_faces.insert(near_faces.end(), near[b]->begin(), near[b]->end());
+      }
       ExactMesh mesh = to_exact(group, members);
-      parts.push_back({triangles, parts.size(), std::move(members), std::move(mesh)});
+      parts.push_back({triangles, parts.size(), std::move(members), std::move(mesh), std::move(near_faces)});
     }
     std::size_t next_order = parts.size();
     auto any_meet = [&](const Part& a, const Part& b) {
@@ -334,7 +339,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
       if (i + 1 == parts.size()) throw std::runtime_error("pinched results");
       Part& a = parts[i];
       Part& b = parts[j];
-      Part u{0, next_order, a.members, {}};
+      Part u{0, next_order, a.members, {}, {}};
       u.members.insert(u.members.end(), b.members.begin(), b.members.end());
       if (any_meet(a, b)) {
         // Corefined near the contact only (see contact_union.hpp; casting set: 145 -> 110 ms, the
@@ -343,7 +348,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
         // patches outside it, where a new mesh would take a copy of every face of both.
         std::optional<ExactMesh> before;  // b as it was, should the pair have to wait
         if (parts.size() > 2) before = b.mesh;
-        if (auto near_contact = detail::union_near_contact(a.mesh, b.mesh, !near_checked)) {
+        if (auto near_contact = detail::union_near_contact(a.mesh, b.mesh, !near_checked, {&a.near, &b.near})) {
           b.mesh = std::move(*near_contact);
         } else {
           const auto guard = CGAL::parameters::throw_on_self_intersection(!near_checked);
