@@ -244,11 +244,14 @@ void report_in_order(const std::vector<Outcome>& topology, const WarningSink& wa
 }
 
 // One body's topology check and self-intersection test on two or more threads. The check is
-// serial and may change the mesh, so the test is set up on a copy beside it and its slabs (one
-// more than threads) are claimed by each thread as it becomes free; the pairs stand if the check
-// left the numbering of triangles and vertices as it was (it only turned triangles round, which
-// changes no intersection), and the test runs again on the checked mesh otherwise (it dropped
-// facets or vertices). Reported as validate_bodies does: the check's warnings and error first.
+// serial and may change the mesh, so the test is set up on a copy beside it and its slabs (one a
+// thread: on the models measured the check ends before the set-up, and a third slab on two
+// threads made validation 5 ms slower for the pulley, 48 against 43 ms, and the turbine, 26
+// against 20, in 14 of 15 rounds each) are claimed by each thread as it becomes free; the pairs
+// stand if the check left the numbering of triangles and vertices as it was (it only turned
+// triangles round, which changes no intersection), and the test runs again on the checked mesh
+// otherwise (it dropped facets or vertices). Reported as validate_bodies does: the check's
+// warnings and error first.
 // `union_inputs`: the body is a union's, tested near what it changed (see changed_triangles).
 geometry::BodyCheck check_body_beside(Body& body, const std::vector<std::array<Vec3, 3>>* union_inputs, const WarningSink& warn, int threads) {
   // On one thread run_beside() runs the check first, which would wait for the set-up for ever.
@@ -280,7 +283,7 @@ geometry::BodyCheck check_body_beside(Body& body, const std::vector<std::array<V
       [&] {
         try {
           if (union_inputs) changed = geometry::changed_triangles(copy, *union_inputs);
-          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads) + 1);
+          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads));
         } catch (...) {
           set_up_error = std::current_exception();
         }
