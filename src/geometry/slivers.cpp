@@ -3,6 +3,8 @@
 // result is valid is decided afterwards by the exact checks every union body goes through.
 #include <cutcell/geometry.hpp>
 
+#include "geometry/disjoint_sets.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -12,11 +14,6 @@ namespace cutcell::geometry {
 namespace {
 
 double max_norm(const Vec3& d) { return std::max({std::abs(d[0]), std::abs(d[1]), std::abs(d[2])}); }
-
-std::uint32_t root_of(std::vector<std::uint32_t>& parent, std::uint32_t x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
 
 // Two triangles with the same corners in opposite turns are a fin of no volume (what is left
 // where merging two vertices folded a sliver pair onto itself): both go.
@@ -59,13 +56,13 @@ std::size_t merge_short_edges(TriangleMesh& m, double tolerance) {
   for (const Tri& t : m.triangles)
     for (int c = 0; c < 3; ++c)
       if (max_norm(m.vertices[t[c]] - m.vertices[t[(c + 1) % 3]]) <= tolerance) {
-        const std::uint32_t a = root_of(parent, t[c]), b = root_of(parent, t[(c + 1) % 3]);
+        const std::uint32_t a = find_root(parent, t[c]), b = find_root(parent, t[(c + 1) % 3]);
         if (a != b) parent[std::max(a, b)] = std::min(a, b), ++merged;
       }
   if (merged == 0) return 0;
   std::size_t kept = 0;
   for (const Tri& t : m.triangles) {
-    const Tri r{root_of(parent, t[0]), root_of(parent, t[1]), root_of(parent, t[2])};
+    const Tri r{find_root(parent, t[0]), find_root(parent, t[1]), find_root(parent, t[2])};
     if (r[0] != r[1] && r[1] != r[2] && r[0] != r[2]) m.triangles[kept++] = r;
   }
   m.triangles.resize(kept);

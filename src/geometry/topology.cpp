@@ -1,3 +1,4 @@
+#include "geometry/disjoint_sets.hpp"
 #include "geometry/predicates.hpp"
 
 #include <cutcell/error.hpp>
@@ -65,11 +66,6 @@ std::vector<DirectedEdge> sorted_edges(const TriangleMesh& m) {
     }
   }
   return edges;
-}
-
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
 }
 
 // Six times the signed volume of a set of facets, exactly. Thin parts make a floating-point sum
@@ -382,7 +378,7 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     const bool same = first.forward == edges[b + 1].forward;
     links[first.tri].add({edges[b + 1].tri, same});
     links[edges[b + 1].tri].add({first.tri, same});
-    parent[find_root(parent, first.tri)] = find_root(parent, edges[b + 1].tri);
+    join(parent, first.tri, edges[b + 1].tri);
     b = e;
   }
   if (open_edges && !zero_area.empty())

@@ -8,6 +8,7 @@
 
 #include "geometry/cgal_mesh.hpp"
 #include "geometry/contact_union.hpp"
+#include "geometry/disjoint_sets.hpp"
 #include "geometry/nearest_double.hpp"
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
@@ -52,11 +53,6 @@ using EK = CGAL::Exact_predicates_exact_constructions_kernel;
 using ExactMesh = CGAL::Surface_mesh<EK::Point_3>;
 using Nef = CGAL::Nef_polyhedron_3<EK>;
 
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
-
 // Per corner of `m` (3t + c), the number of its fan of triangles round its vertex, in the order of
 // the fans' first corners: a vertex with a fan 1 is where two or more fans meet at a point only (a
 // pinched body, such as two cubes sharing a corner, which check_topology accepts).
@@ -83,7 +79,7 @@ std::vector<std::uint32_t> fans_of_corners(const TriangleMesh& m) {
     }
     std::sort(neighbours.begin(), neighbours.end());
     for (std::size_t i = 1; i < neighbours.size(); ++i)
-      if (neighbours[i].first == neighbours[i - 1].first) parent[find_root(parent, neighbours[i].second)] = find_root(parent, neighbours[i - 1].second);
+      if (neighbours[i].first == neighbours[i - 1].first) join(parent, neighbours[i].second, neighbours[i - 1].second);
     number.assign(count, UINT32_MAX);  // per fan (by its root)
     std::uint32_t fans = 0;
     for (std::uint32_t i = 0; i < count; ++i) {
@@ -548,7 +544,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     for (std::uint32_t i = 0; i < members.size(); ++i)
       for (std::uint32_t j = i + 1; j < members.size(); ++j) {
         if (!meets[i][j]) continue;
-        if (!only_touch(bodies[members[i]], bodies[members[j]])) parent[find_root(parent, i)] = find_root(parent, j);
+        if (!only_touch(bodies[members[i]], bodies[members[j]])) join(parent, i, j);
       }
     std::vector<std::vector<std::uint32_t>> parts;
     std::vector<std::size_t> part_of(members.size(), SIZE_MAX);
@@ -622,7 +618,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
   };
   std::vector<std::uint32_t> parent(bodies.size());
   std::iota(parent.begin(), parent.end(), 0u);
-  for (const auto& [i, j] : meeting) parent[find_root(parent, i)] = find_root(parent, j);
+  for (const auto& [i, j] : meeting) join(parent, i, j);
   for (std::uint32_t root = 0; root < bodies.size(); ++root) {
     std::vector<std::uint32_t> members;
     for (std::uint32_t i = 0; i < bodies.size(); ++i)
