@@ -5,6 +5,7 @@
 #include "geometry/contact_union.hpp"
 
 #include "geometry/cgal_mesh.hpp"
+#include "geometry/disjoint_sets.hpp"
 
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Side_of_triangle_mesh.h>
@@ -47,7 +48,7 @@ using OnOther = ExactMesh::Property_map<E, bool>;  // the edges on the other mes
 
 // Per vertex of each part on the other's surface, its intersection node: CGAL numbers the nodes
 // for both meshes at once, so a node's two vertices are one point without comparing points
-// (exact comparisons of the two constructions of each point took a fifth of the union).
+// (exact comparisons of the two constructions of each point took 40 ms on the casting set).
 struct Nodes {
   std::array<const ExactMesh*, 2> mesh{};
   std::array<std::vector<std::pair<std::size_t, V>>, 2> at;  // (node, vertex), per part
@@ -113,9 +114,12 @@ std::array<std::vector<std::uint8_t>, 2> faces_near_each_other(const ExactMesh& 
   return near;
 }
 
-// The flagged faces of a mesh as a mesh of their own, each vertex copied once for each fan of
-// flagged faces round it (between unflagged ones), so that a halfedge mesh can hold it. Its border
-// is made of edges of unflagged faces, which the other mesh does not meet.
+// The flagged faces of a mesh as a mesh of their own. Its border is made of edges of unflagged
+// faces, which the other mesh does not meet. A vertex where flagged faces make two fans apart is
+// one vertex with two fans: CGAL's add_face and corefine take it, since no intersection is there
+// (the faces round a point on the other surface are all flagged) and so nothing circulates round
+// it; a copy of it for each fan made CGAL's self-intersection test take the fans for crossing
+// faces (test ContactUnion.NearFacesInTwoFansRoundAVertex).
 struct Part {
   ExactMesh mesh;
   std::vector<V> origin;  // per vertex of `mesh` as built: its vertex in the whole mesh
@@ -123,35 +127,19 @@ struct Part {
 
 std::optional<Part> part_of(const ExactMesh& m, const std::vector<std::uint8_t>& flagged) {
   Part part;
-  std::vector<V> copy(m.num_halfedges());  // per halfedge of a flagged face: the copy of its target
-  const auto in_part = [&](H h) { return flagged[m.face(h).idx()] != 0; };
-  const auto forward = [&](H h) { return m.opposite(m.next(h)); };  // the next halfedge into the same target
-  const auto back = [&](H h) { return m.prev(m.opposite(h)); };
-  for (const F f : m.faces()) {
-    if (!flagged[f.idx()]) continue;
-    for (const H h : CGAL::halfedges_around_face(m.halfedge(f), m)) {
-      if (copy[h.idx()] != V()) continue;
-      H first = h;  // of the fan
-      for (H k = back(first); in_part(k) && k != h; k = back(k)) first = k;
-      const V c = part.mesh.add_vertex(m.point(m.target(h)));
-      part.origin.push_back(m.target(h));
-      for (H k = first; in_part(k) && copy[k.idx()] == V(); k = forward(k)) copy[k.idx()] = c;
-    }
-  }
+  std::vector<V> in_part(m.num_vertices());  // per vertex of a flagged face: its vertex in the part
+  const auto vertex = [&](V v) {
+    if (in_part[v.idx()] == V()) in_part[v.idx()] = part.mesh.add_vertex(m.point(v)), part.origin.push_back(v);
+    return in_part[v.idx()];
+  };
   for (const F f : m.faces()) {
     if (!flagged[f.idx()]) continue;
     const H h = m.halfedge(f);
-    if (part.mesh.add_face(copy[h.idx()], copy[m.next(h).idx()], copy[m.prev(h).idx()]) == ExactMesh::null_face()) return std::nullopt;
+    const V a = vertex(m.target(h)), b = vertex(m.target(m.next(h))), c = vertex(m.source(h));
+    if (part.mesh.add_face(a, b, c) == ExactMesh::null_face()) return std::nullopt;
   }
   return part;
 }
-
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
-
-void join(std::vector<std::uint32_t>& parent, std::uint32_t x, std::uint32_t y) { parent[find_root(parent, x)] = find_root(parent, y); }
 
 // One mesh of the two: its faces far from the other (slots 0 .. faces of `whole`, by index; the
 // near ones unused) and those of its corefined part (the slots after them), joined into patches
@@ -274,11 +262,8 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
     }
     soup.triangles.push_back(t);
   };
-  std::vector<Point> point_of(next);
   for (int i = 0; i < 2; ++i) {
     const Operand& o = *ops[i];
-    for (const V v : o.whole.vertices()) point_of[whole_first[i] + v.idx()] = o.whole.point(v);
-    for (const V v : o.part.mesh.vertices()) point_of[id_in_part(i, v)] = o.part.mesh.point(v);
     for (const F f : o.whole.faces()) {
       if (o.near[f.idx()] || !keep(i, sides[i][f.idx()])) continue;
       std::array<std::uint32_t, 3> c{};
@@ -294,8 +279,16 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
       add(c);
     }
   }
+  const auto point_of = [&](std::uint32_t id) -> const Point& {  // ids run whole a, whole b, new of a, new of b
+    const bool fresh = id >= new_first[0];
+    const auto& first = fresh ? new_first : whole_first;
+    const int i = id >= first[1] ? 1 : 0;
+    const Operand& o = *ops[i];
+    const std::uint32_t k = id - first[i];
+    return fresh ? o.part.mesh.point(V(std::uint32_t(o.part.origin.size()) + k)) : o.whole.point(V(k));
+  };
   soup.points.reserve(ids.size());
-  for (const std::uint32_t id : ids) soup.points.push_back(point_of[id]);
+  for (const std::uint32_t id : ids) soup.points.push_back(point_of(id));
   return soup;
 }
 
@@ -303,12 +296,15 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
 
 std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& given) {
   const bool fits = given[0] && given[1] && given[0]->size() == a.num_faces() && given[1]->size() == b.num_faces();
-  const auto near = fits ? std::array{*given[0], *given[1]} : faces_near_each_other(a, b);
-  auto part_a = part_of(a, near[0]);
-  auto part_b = part_of(b, near[1]);
+  std::array<std::vector<std::uint8_t>, 2> found;
+  if (!fits) found = faces_near_each_other(a, b);
+  const std::vector<std::uint8_t>& near_a = fits ? *given[0] : found[0];
+  const std::vector<std::uint8_t>& near_b = fits ? *given[1] : found[1];
+  auto part_a = part_of(a, near_a);
+  auto part_b = part_of(b, near_b);
   if (!part_a || !part_b) return std::nullopt;
-  Operand oa{a, near[0], *part_a, part_a->mesh.add_property_map<E, bool>("e:on_other", false).first, {}};
-  Operand ob{b, near[1], *part_b, part_b->mesh.add_property_map<E, bool>("e:on_other", false).first, {}};
+  Operand oa{a, near_a, *part_a, part_a->mesh.add_property_map<E, bool>("e:on_other", false).first, {}};
+  Operand ob{b, near_b, *part_b, part_b->mesh.add_property_map<E, bool>("e:on_other", false).first, {}};
   Nodes nodes;
   nodes.mesh = {&part_a->mesh, &part_b->mesh};
   NodeVisitor visitor;

@@ -20,9 +20,9 @@ using ExactMesh = CGAL::Surface_mesh<ExactPoint>;
 // mesh's faces are corefined by CGAL, each patch between intersection edges is classified by
 // exact predicates at one of its intersection edges (or by CGAL's side test of the other mesh
 // where it has none), and the faces far from the other mesh are kept or dropped with the patch
-// they belong to. CGAL's corefine_and_compute_union costs about the size of both meshes whatever
-// their contact (casting set: 142 of 190 ms with the operands 1e5 apart); this costs about the
-// size of the contact.
+// they belong to. CGAL's corefine_and_compute_union also filters the boxes of every face and
+// edge of both meshes and builds its output from all their faces (about 35 of its 145 ms on the
+// casting set); this does that work for the faces near the contact only.
 // None where the result would not be a closed 2-manifold (bodies touching along an edge or at a
 // point, a patch whose edges disagree): the caller then asks CGAL's union, which decides.
 // `check_self_intersections`: CGAL tests the faces it corefines and throws. `near`, where given:

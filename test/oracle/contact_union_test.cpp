@@ -135,6 +135,15 @@ TEST(ContactUnion, FaceThroughEdges) {
   expect_same_as_cgal(wedge, box({0, 0, 0}, {1, 1, 1}), false);
 }
 
+// The octahedron's top vertex has near faces in two fans apart (the faces over x, y > 0 and
+// x, y < 0, each with a small box through it). Copies of the vertex, one a fan, made CGAL's
+// self-intersection test throw here.
+TEST(ContactUnion, NearFacesInTwoFansRoundAVertex) {
+  const TriangleMesh boxes = merged(box({0.3, 0.3, 0.2}, {0.4, 0.4, 0.45}), box({-0.4, -0.4, 0.2}, {-0.3, -0.3, 0.45}));
+  expect_same_as_cgal(octahedron({0, 0, 0}, 1), boxes);
+  expect_same_as_cgal(boxes, octahedron({0, 0, 0}, 1));
+}
+
 // Faces on the same planes, facing the same way: one copy of the common part stays.
 TEST(ContactUnion, CoplanarFacesFacingTheSameWay) {
   expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.25, 0}, {1.5, 0.75, 1}), false);
