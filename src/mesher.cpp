@@ -212,10 +212,10 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
     return ec ? std::size_t(0) : std::size_t(n);
   };
   const auto outcomes = side_by_side(inputs.size(), largest_first(all_of(inputs.size()), file_size), resolve_threads(threads), [&](std::size_t i, const WarningSink& warn) {
-    for (auto& soup : io::read_model(inputs[i], warn)) {
+    for (auto& solid : io::read_welded_model(inputs[i], warn)) {
       Body b;
-      b.source = soup.name.empty() ? inputs[i] : inputs[i] + " (solid '" + soup.name + "')";
-      b.mesh = io::weld(soup, warn);
+      b.source = solid.name.empty() ? inputs[i] : inputs[i] + " (solid '" + solid.name + "')";
+      b.mesh = std::move(solid.mesh);
       per_file[i].push_back(std::move(b));
     }
   });

@@ -3,8 +3,10 @@
 // readers (CGAL 5.5's accept malformed files or crash on them; see the readers' sources), welded
 // into indexed triangle meshes, one Body per input file (or per `solid` block of an ASCII STL).
 #include <cutcell/notation.hpp>
+#include <cutcell/position_table.hpp>
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +59,35 @@ std::string read_file(const std::string& path);
 
 // Welds corners by exact equality; facets that collapse (two equal corners) are dropped with a warning.
 TriangleMesh weld(const TriangleSoup& soup, const WarningSink& warn);
+
+// What weld() does, facet by facet as a reader finds them (numbered from 1 in that order), for
+// readers that weld as they read: the same mesh, the same warning.
+class Welder {
+ public:
+  Welder(std::string source, std::size_t facets_expected);
+  void add_facet(const Vec3& a, const Vec3& b, const Vec3& c);
+  TriangleMesh finish(const WarningSink& warn) &&;
+
+ private:
+  std::string source_;
+  PositionTable index_;
+  TriangleMesh mesh_;
+  std::size_t facets_ = 0, dropped_ = 0, first_dropped_ = 0;
+};
+
+// A binary STL welded block by block as it is read, without the file or its corners in memory
+// (on the machines measured a first touch of a 4 KiB page costs about 10 us, and the two copies of
+// a 50,000-facet file were 1,500 of them: 29 -> 10 ms for the pulley); none where the file is not
+// a regular file whose size matches its facet count, or changed while it was read: then
+// read_stl() and weld() take it whole. Errors as parse_stl() gives them.
+std::optional<TriangleMesh> weld_binary_stl(const std::string& path, const WarningSink& warn);
+
+// A model file's solids, welded: read_model() and weld(), or weld_binary_stl() where it can.
+struct WeldedSolid {
+  std::string name;  // solid name (ASCII STL) or empty
+  TriangleMesh mesh;
+};
+std::vector<WeldedSolid> read_welded_model(const std::string& path, const WarningSink& warn);
 
 }  // namespace io
 }  // namespace cutcell

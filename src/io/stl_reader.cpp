@@ -33,21 +33,22 @@ void check_finite(const Vec3& v, const std::string& source, std::size_t facet) {
                                     " has a non-finite coordinate (NaN or Inf); fix the export");
 }
 
+// Corner c (0..2) of the binary facet record at `rec` (50 bytes; its 12 bytes of stored normal are
+// skipped: orientation comes from the winding), checked finite.
+Vec3 binary_corner(const char* rec, int c, const std::string& source, std::uint64_t facet) {
+  const char* p = rec + 12 + 12 * c;
+  Vec3 v{read_f32_le(p), read_f32_le(p + 4), read_f32_le(p + 8)};
+  check_finite(v, source, facet);
+  for (double& x : v) x += 0.0;  // -0.0 becomes +0.0
+  return v;
+}
+
 TriangleSoup parse_binary(const std::string& bytes, const std::string& source, std::uint64_t count) {
   TriangleSoup soup;
   soup.source = source;
   soup.corners.reserve(count * 3);
-  for (std::uint64_t f = 0; f < count; ++f) {
-    const char* rec = bytes.data() + 84 + 50 * f;
-    for (int c = 0; c < 3; ++c) {
-      // 12 bytes of stored normal are skipped: orientation comes from the winding.
-      const char* p = rec + 12 + 12 * c;
-      Vec3 v{read_f32_le(p), read_f32_le(p + 4), read_f32_le(p + 8)};
-      check_finite(v, source, f + 1);
-      for (double& x : v) x += 0.0;  // -0.0 becomes +0.0
-      soup.corners.push_back(v);
-    }
-  }
+  for (std::uint64_t f = 0; f < count; ++f)
+    for (int c = 0; c < 3; ++c) soup.corners.push_back(binary_corner(bytes.data() + 84 + 50 * f, c, source, f + 1));
   return soup;
 }
 
@@ -141,6 +142,31 @@ std::vector<TriangleSoup> parse_stl(const std::string& bytes, const std::string&
 
 std::vector<TriangleSoup> read_stl(const std::string& path, const WarningSink& warn) {
   return parse_stl(read_file(path), path, warn);
+}
+
+std::optional<TriangleMesh> weld_binary_stl(const std::string& path, const WarningSink& warn) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;
+  const std::uint64_t size = std::filesystem::file_size(path, ec);
+  if (ec || size < 84 + 50) return std::nullopt;
+  std::ifstream in(path, std::ios::binary);
+  char head[84];
+  if (!in.read(head, sizeof head)) return std::nullopt;
+  const std::uint64_t count = read_u32_le(head + 80);
+  if (size != 84 + 50 * count) return std::nullopt;
+  Welder welder(path, count);
+  constexpr std::uint64_t kBlock = 1310;  // facets: 64 KiB
+  std::vector<char> block(50 * kBlock);
+  for (std::uint64_t f = 0; f < count;) {
+    const std::uint64_t n = std::min(kBlock, count - f);
+    if (!in.read(block.data(), std::streamsize(50 * n))) return std::nullopt;  // shorter than it was
+    for (std::uint64_t k = 0; k < n; ++k, ++f) {
+      const char* rec = block.data() + 50 * k;
+      welder.add_facet(binary_corner(rec, 0, path, f + 1), binary_corner(rec, 1, path, f + 1), binary_corner(rec, 2, path, f + 1));
+    }
+  }
+  if (in.peek() != std::ifstream::traits_type::eof()) return std::nullopt;  // grew while it was read
+  return std::move(welder).finish(warn);
 }
 
 std::string read_file(const std::string& path) {

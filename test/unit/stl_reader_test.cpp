@@ -13,6 +13,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include <iomanip>
+#include <limits>
 
 namespace cutcell::test {
 namespace {
@@ -177,6 +178,72 @@ TEST(StlReader, BadFilesGiveClearErrors) {
   std::string zero = bin.substr(0, 84);
   std::memset(zero.data() + 80, 0, 4);
   EXPECT_NE(error_of(zero).find("zero facets"), std::string::npos);
+}
+
+// A binary STL welded as it is read is the mesh weld() makes of the whole file, warnings and
+// errors included: across several blocks (6,400 facets), with -0.0 corners and a facet that
+// collapses (dropped, numbered as in the file), a non-finite corner past the first block, and
+// files it leaves to the whole-file path (a truncated binary, an ASCII file) with the same answer.
+TEST(StlReader, BinaryWeldedAsReadIsTheWholeFileWelded) {
+  const auto dir = std::filesystem::temp_directory_path() / ("cutcell_weld_binary_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto write = [&](const std::string& name, const std::string& bytes) {
+    const std::string path = (dir / name).string();
+    std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+    return path;
+  };
+  TriangleMesh m = uv_sphere({0.25, -0.5, 0.125}, 1.0, 40, 80);
+  m.vertices.push_back({-0.0, 0.5, 0.0});
+  m.vertices.push_back({0.0, 0.5, -0.0});
+  m.vertices.push_back({1.0, 2.0, 3.0});
+  const auto last = std::uint32_t(m.vertices.size() - 1);
+  m.triangles.push_back({last - 2, last - 1, last});  // corners 0 and 1 weld: dropped
+  m.triangles.push_back({last - 1, last, 0});
+  const auto whole = [](const std::string& path, std::vector<std::string>& warnings) {
+    return io::weld(io::read_stl(path, nullptr).at(0), [&](const std::string& w) { warnings.push_back(w); });
+  };
+  const std::string good = write("good.stl", binary_stl(m));
+  std::vector<std::string> warned_whole, warned_read;
+  const TriangleMesh want = whole(good, warned_whole);
+  const auto got = io::weld_binary_stl(good, [&](const std::string& w) { warned_read.push_back(w); });
+  ASSERT_TRUE(got);
+  EXPECT_GT(want.triangles.size(), 6000u);
+  EXPECT_EQ(got->vertices, want.vertices);
+  EXPECT_EQ(got->triangles, want.triangles);
+  EXPECT_EQ(got->facet, want.facet);
+  EXPECT_EQ(warned_read, warned_whole);
+  ASSERT_EQ(warned_read.size(), 1u);
+  EXPECT_NE(warned_read[0].find("first: facet " + std::to_string(m.triangles.size() - 1)), std::string::npos);
+  const auto solids = io::read_welded_model(good, nullptr);
+  ASSERT_EQ(solids.size(), 1u);
+  EXPECT_EQ(solids[0].mesh.triangles, want.triangles);
+
+  std::string nan_bytes = binary_stl(m);
+  const float inf = std::numeric_limits<float>::infinity();
+  std::memcpy(nan_bytes.data() + 84 + 50 * 2000 + 12 + 12 * 2 + 4, &inf, 4);
+  const std::string nan_file = write("inf.stl", nan_bytes);
+  const auto message = [](const auto& read) {
+    try {
+      read();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string nan_whole = message([&] { io::read_stl(nan_file, nullptr); });
+  EXPECT_NE(nan_whole.find("facet 2001 has a non-finite"), std::string::npos);
+  EXPECT_EQ(message([&] { io::weld_binary_stl(nan_file, nullptr); }), nan_whole);
+
+  const std::string truncated = write("short.stl", binary_stl(m, "header").substr(0, 84 + 50 * 100));
+  EXPECT_FALSE(io::weld_binary_stl(truncated, nullptr));
+  EXPECT_NE(message([&] { io::read_welded_model(truncated, nullptr); }).find("does not match the binary facet count"), std::string::npos);
+  const std::string text = write("text.stl", ascii_stl(box({0, 0, 0}, {1, 1, 1}), "cube"));
+  EXPECT_FALSE(io::weld_binary_stl(text, nullptr));
+  const auto cube = io::read_welded_model(text, nullptr);
+  ASSERT_EQ(cube.size(), 1u);
+  EXPECT_EQ(cube[0].name, "cube");
+  EXPECT_EQ(cube[0].mesh.triangles.size(), 12u);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
