@@ -27,9 +27,19 @@
 // 0.25 -> 0.17 s, pulley 0.39-0.42 -> 0.33-0.35 s; at 16 million cells pulley wall 1.63-2.01 ->
 // 1.43-1.47 s in three of four pairs; peak memory 3-10% higher.
 // The first step's many small buffers fault in less since the heaps use huge pages (below).
+//
+// The heaps grow 64 MiB at a time (glibc's default: 128 KiB beyond the request), so that their
+// growth is in whole huge pages where the kernel has them: the casting set at 129,500 cells
+// faulted 5,000 times, 560 times so (most were 4 KiB pages at the heap's top, each grown a little).
+// Only the address space is taken: pages are touched as the blocks are used (peak memory +5 MiB
+// at 16 million cells). A/B in one loop (the same binary, the setting by tunable, 2 threads,
+// output on tmpfs, medians of per-round differences): at 129,500 cells pulley total -13 ms (9 of
+// 9), casting set -34 ms (6 of 9, its union -24); at 3.5 million -21 and -36 ms; at 16 million
+// -19 and -38 ms; 4 MiB gained half as much, 256 MiB no more than 64.
 void cutcell::cli::reuse_freed_memory() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest; bigger blocks are still mapped
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  ::mallopt(M_TOP_PAD, 64 << 20);
 }
 
 // glibc's malloc can ask for huge pages for its own heaps (the tunable glibc.malloc.hugetlb=1):

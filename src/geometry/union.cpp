@@ -303,12 +303,8 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
       ExactMesh mesh;
       std::vector<std::uint8_t> near;  // per face, of a part of input bodies: their `near` flags
     };
-    // Reserved: Surface_mesh's move constructor is not noexcept, so a vector that grows copies its
-    // meshes (the casting set's 58,000 exact faces once, 6 ms).
-    auto classes = disjoint_classes(group, meets);
     std::vector<Part> parts;
-    parts.reserve(classes.size());
-    for (auto& members : classes) {
+    for (auto& members : disjoint_classes(group, meets)) {
       std::size_t triangles = 0;
       std::vector<std::uint8_t> near_faces;  // in the order to_exact() puts the faces
       for (const std::size_t b : members) {
