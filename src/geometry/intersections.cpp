@@ -326,9 +326,15 @@ Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n) {
   std::vector<double> ends;
   ends.reserve(boxes.size());
   for (const Box& b : boxes) ends.push_back(b.min_coord(s.axis));
-  std::sort(ends.begin(), ends.end());
-  for (std::size_t k = 1; k < n; ++k)
-    if (const double x = ends[k * ends.size() / n]; s.start.empty() || x > s.start.back()) s.start.push_back(x);
+  // The quantiles only, each in what is left above the one before (a sort of all the ends was 2 ms
+  // of the pulley's set-up, on the path of every validation).
+  auto from = ends.begin();
+  for (std::size_t k = 1; k < n; ++k) {
+    const auto at = ends.begin() + std::ptrdiff_t(k * ends.size() / n);
+    std::nth_element(from, at, ends.end());
+    from = at;
+    if (const double x = *at; s.start.empty() || x > s.start.back()) s.start.push_back(x);
+  }
   return s;
 }
 
