@@ -253,7 +253,7 @@ void report_in_order(const std::vector<Outcome>& topology, const WarningSink& wa
 // otherwise (it dropped facets or vertices). Reported as validate_bodies does: the check's
 // warnings and error first.
 // `union_inputs`: the body is a union's, tested near what it changed (see changed_triangles).
-geometry::BodyCheck check_body_beside(Body& body, const std::vector<std::array<Vec3, 3>>* union_inputs, const WarningSink& warn, int threads) {
+geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles* union_inputs, const WarningSink& warn, int threads) {
   // On one thread run_beside() runs the check first, which would wait for the set-up for ever.
   if (threads < 2) throw std::logic_error("check_body_beside: needs two threads");
   const TriangleMesh copy = body.mesh;

@@ -99,6 +99,26 @@ struct SliverMends {
 // A repair of the union's rounding, never of the inputs: the exact checks decide afterwards.
 SliverMends mend_rounding_slivers(TriangleMesh& mesh, double tolerance);
 
+// The triangles of a union's input bodies by their corners' positions, in any order: their
+// corners in a position table, the triangles as sorted triples of its ids in a hash set. (A sort
+// of the triangles by their corners took 40-50 ms beside the casting set's union, on the cores the
+// union needs.)
+class InputTriangles {
+ public:
+  InputTriangles() = default;
+  explicit InputTriangles(const std::vector<const TriangleMesh*>& meshes);
+  bool contains(const Vec3& a, const Vec3& b, const Vec3& c) const;
+
+ private:
+  using Key = std::array<std::uint32_t, 3>;
+  std::size_t slot_of(const Key& k) const;
+  std::uint32_t find(const Key& k) const;  // its index + 1 in triangles_, or 0
+
+  PositionTable corners_{0};
+  std::vector<Key> triangles_;
+  std::vector<std::uint32_t> slots_;  // index + 1 in triangles_, 0 = empty; at most half full
+};
+
 struct UnionReport {
   struct Group {
     std::string bodies;  // ids joined by '+'
@@ -107,9 +127,8 @@ struct UnionReport {
     std::size_t triangles;
     double exact_volume;  // of the exact (unrounded) union: the midpoint of rigorous interval bounds
                           // (half-width 3e-12 of the volume on the casting set)
-    // The input triangles (corners sorted), sorted: a triangle of the union found here was not
-    // cut by the union.
-    std::vector<std::array<Vec3, 3>> input_triangles;
+    // A triangle of the union found here was not cut by the union.
+    InputTriangles input_triangles;
   };
   std::vector<Group> groups;  // one per set of bodies that were unioned
   // Per body after the union: the index of the input body it is (left alone), or -1 for a union.
@@ -132,7 +151,7 @@ bool any_boxes_meet(const std::vector<Body>& bodies);
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                       int threads = 1, const std::function<void()>& inputs_checked = {});
 
-// Per triangle of `mesh`: 1 where it is not one of `sorted_inputs` (see UnionReport::Group).
-std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs);
+// Per triangle of `mesh`: 1 where it is not one of `inputs` (see UnionReport::Group).
+std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs);
 
 }  // namespace cutcell::geometry

@@ -412,21 +412,6 @@ double interval_volume(const ExactMesh& sm) {
   return (six.inf() + six.sup()) / 12;
 }
 
-std::array<Vec3, 3> sorted_corners(const TriangleMesh& m, const Tri& t) {
-  std::array<Vec3, 3> c{m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]};
-  std::sort(c.begin(), c.end());
-  return c;
-}
-
-// Every triangle of the group's bodies by its corners in sorted order, sorted.
-std::vector<std::array<Vec3, 3>> sorted_input_triangles(const std::vector<const Body*>& group) {
-  std::vector<std::array<Vec3, 3>> out;
-  for (const Body* b : group)
-    for (const auto& t : b->mesh.triangles) out.push_back(sorted_corners(b->mesh, t));
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
 struct Bounds {
   Vec3 lo, hi;
   bool meets(const Bounds& o) const {
@@ -462,10 +447,56 @@ std::string mends_text(const SliverMends& m) {
 
 }  // namespace
 
-std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const std::vector<std::array<Vec3, 3>>& sorted_inputs) {
+InputTriangles::InputTriangles(const std::vector<const TriangleMesh*>& meshes) {
+  std::size_t triangles = 0;
+  for (const TriangleMesh* m : meshes) triangles += m->triangles.size();
+  corners_ = PositionTable(triangles / 2 + 1);
+  std::size_t n = 16;
+  while (n < 2 * triangles) n *= 2;
+  slots_.assign(n, 0);
+  triangles_.reserve(triangles);
+  std::vector<std::uint32_t> id;
+  for (const TriangleMesh* m : meshes) {
+    id.resize(m->vertices.size());
+    for (std::size_t v = 0; v < m->vertices.size(); ++v) id[v] = corners_.insert(m->vertices[v]);
+    for (const Tri& t : m->triangles) {
+      Key k{id[t[0]], id[t[1]], id[t[2]]};
+      std::sort(k.begin(), k.end());
+      std::size_t s = slot_of(k);
+      while (slots_[s] != 0 && triangles_[slots_[s] - 1] != k) s = (s + 1) & (slots_.size() - 1);
+      if (slots_[s] == 0) triangles_.push_back(k), slots_[s] = std::uint32_t(triangles_.size());
+    }
+  }
+}
+
+std::size_t InputTriangles::slot_of(const Key& k) const {
+  std::uint64_t h = 0x9e3779b97f4a7c15ull;
+  for (const std::uint32_t x : k) {
+    h = (h ^ x) * 0xbf58476d1ce4e5b9ull;
+    h ^= h >> 31;
+  }
+  return std::size_t(h) & (slots_.size() - 1);
+}
+
+std::uint32_t InputTriangles::find(const Key& k) const {
+  if (slots_.empty()) return 0;
+  for (std::size_t s = slot_of(k);; s = (s + 1) & (slots_.size() - 1))
+    if (slots_[s] == 0 || triangles_[slots_[s] - 1] == k) return slots_[s];
+}
+
+bool InputTriangles::contains(const Vec3& a, const Vec3& b, const Vec3& c) const {
+  Key k{corners_.find(a), corners_.find(b), corners_.find(c)};
+  if (k[0] == PositionTable::kNone || k[1] == PositionTable::kNone || k[2] == PositionTable::kNone) return false;
+  std::sort(k.begin(), k.end());
+  return find(k) != 0;
+}
+
+std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs) {
   std::vector<std::uint8_t> changed(mesh.triangles.size());
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-    changed[t] = !std::binary_search(sorted_inputs.begin(), sorted_inputs.end(), sorted_corners(mesh, mesh.triangles[t]));
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Tri& c = mesh.triangles[t];
+    changed[t] = !inputs.contains(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]]);
+  }
   return changed;
 }
 
@@ -579,10 +610,14 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     std::string method;
     bool manifold = true;
     ExactMesh exact;
-    std::vector<std::array<Vec3, 3>> inputs;  // what changed_triangles() compares the union with
+    InputTriangles inputs;  // what changed_triangles() compares the union with
     run_beside(
         threads, [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, method, manifold); },
-        [&] { inputs = sorted_input_triangles(group); });
+        [&] {
+          std::vector<const TriangleMesh*> meshes;
+          for (const Body* b : group) meshes.push_back(&b->mesh);
+          inputs = InputTriangles(meshes);
+        });
     const auto side_by_side = [&](const std::vector<std::vector<std::uint32_t>>& parts) {
       if (warn) {
         if (parts.size() == members.size())
