@@ -1,5 +1,6 @@
 #pragma once
 // Shared checks on a mesher result: conservation, closure, shared faces, ranges.
+#include <cutcell/error.hpp>
 #include <cutcell/mesher.hpp>
 #include <cutcell/writers.hpp>
 
@@ -10,6 +11,17 @@
 namespace cutcell::test {
 
 inline Reporter silent() { return Reporter{[](const std::string&) {}, nullptr}; }
+
+// The message of the Error that fn() throws, or "no error".
+template <class Fn>
+std::string error_message(Fn&& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
 
 inline MeshResult mesh_one(const Body& body, const GridRequest& req) { return mesh_bodies({body}, req, silent()); }
 

@@ -668,16 +668,8 @@ TEST(Validation, AUnionsBodyGetsNoAdviceToRepairAModel) {
   for (const bool is_union : {false, true}) {
     Body a = make_body(open, 1, "a.stl"), b = make_body(crossing, 2, "b.stl");
     a.is_union = b.is_union = is_union;
-    const auto message = [](auto&& check) {
-      try {
-        check();
-      } catch (const Error& e) {
-        return std::string(e.what());
-      }
-      return std::string("no error");
-    };
-    const std::string hole = message([&] { geometry::check_topology(a, nullptr); });
-    const std::string cross = message([&] { geometry::check_self_intersections(b); });
+    const std::string hole = error_message([&] { geometry::check_topology(a, nullptr); });
+    const std::string cross = error_message([&] { geometry::check_self_intersections(b); });
     EXPECT_NE(hole.find("a.stl: surface is not closed"), std::string::npos) << hole;
     EXPECT_NE(cross.find("b.stl: the surface intersects itself"), std::string::npos) << cross;
     EXPECT_EQ(hole.find("close it") == std::string::npos, is_union) << hole;

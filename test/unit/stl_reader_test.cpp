@@ -222,21 +222,13 @@ TEST(StlReader, BinaryWeldedAsReadIsTheWholeFileWelded) {
   const float inf = std::numeric_limits<float>::infinity();
   std::memcpy(nan_bytes.data() + 84 + 50 * 2000 + 12 + 12 * 2 + 4, &inf, 4);
   const std::string nan_file = write("inf.stl", nan_bytes);
-  const auto message = [](const auto& read) {
-    try {
-      read();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  const std::string nan_whole = message([&] { io::read_stl(nan_file, nullptr); });
+  const std::string nan_whole = error_message([&] { io::read_stl(nan_file, nullptr); });
   EXPECT_NE(nan_whole.find("facet 2001 has a non-finite"), std::string::npos);
-  EXPECT_EQ(message([&] { io::weld_binary_stl(nan_file, nullptr); }), nan_whole);
+  EXPECT_EQ(error_message([&] { io::weld_binary_stl(nan_file, nullptr); }), nan_whole);
 
   const std::string truncated = write("short.stl", binary_stl(m, "header").substr(0, 84 + 50 * 100));
   EXPECT_FALSE(io::weld_binary_stl(truncated, nullptr));
-  EXPECT_NE(message([&] { io::read_welded_model(truncated, nullptr); }).find("does not match the binary facet count"), std::string::npos);
+  EXPECT_NE(error_message([&] { io::read_welded_model(truncated, nullptr); }).find("does not match the binary facet count"), std::string::npos);
   const std::string text = write("text.stl", ascii_stl(box({0, 0, 0}, {1, 1, 1}), "cube"));
   EXPECT_FALSE(io::weld_binary_stl(text, nullptr));
   const auto cube = io::read_welded_model(text, nullptr);
