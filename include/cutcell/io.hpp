@@ -51,6 +51,9 @@ enum class PolygonFormat { off, obj, ply };
 // their first corner. Colours, normals, texture coordinates and other elements are ignored.
 TriangleSoup parse_polygon_file(const std::string& bytes, const std::string& source, PolygonFormat format,
                                 const WarningSink& warn);
+// The same polygons fanned and welded as they are fanned (weld() of parse_polygon_file()'s soup,
+// without the soup: the same mesh, warnings and errors).
+TriangleMesh parse_polygon_mesh(const std::string& bytes, const std::string& source, PolygonFormat format, const WarningSink& warn);
 // Any supported format, by extension (.stl, .off, .obj, .ply; case-insensitive).
 std::vector<TriangleSoup> read_model(const std::string& path, const WarningSink& warn);
 

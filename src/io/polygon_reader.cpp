@@ -35,23 +35,22 @@ std::string where(const std::string& source, std::size_t line) {
   return line ? source + ":" + std::to_string(line) : source;
 }
 
-// Fans each polygon from its first corner; facets are numbered in that order.
-TriangleSoup fan(const PolygonSoup& in, const std::string& source) {
+// Calls triangle(a, b, c) for each polygon fanned from its first corner, polygon after polygon:
+// the facets, numbered in that order.
+template <class Triangle>
+void fan(const PolygonSoup& in, const std::string& source, Triangle&& triangle) {
   if (in.polygons() == 0) fail(ErrorKind::BadInput, source + ": no faces (a point cloud is not a solid)");
-  TriangleSoup soup;
-  soup.source = source;
-  soup.corners.reserve(3 * (in.corners.size() - 2 * in.polygons()));
   for (std::size_t p = 0; p < in.polygons(); ++p) {
     const auto b = in.first[p], e = in.first[p + 1];
     for (auto c = b; c < e; ++c)
       if (in.corners[c] >= in.points.size())
         fail(ErrorKind::BadInput, where(source, in.line[p]) + ": face " + std::to_string(p + 1) + " refers to vertex " +
                                       std::to_string(in.corners[c] + 1) + " of " + std::to_string(in.points.size()));
-    for (auto c = b + 1; c + 1 < e; ++c)
-      for (auto i : {in.corners[b], in.corners[c], in.corners[c + 1]}) soup.corners.push_back(in.points[i]);
+    for (auto c = b + 1; c + 1 < e; ++c) triangle(in.points[in.corners[b]], in.points[in.corners[c]], in.points[in.corners[c + 1]]);
   }
-  return soup;
 }
+
+std::size_t fanned_triangles(const PolygonSoup& in) { return in.corners.size() - 2 * in.polygons(); }
 
 void check_corner_count(std::uint64_t n, const std::string& at, std::size_t face) {
   if (n < 3) fail(ErrorKind::BadInput, at + ": face " + std::to_string(face) + " has " + std::to_string(n) + " corners (at least 3)");
@@ -59,7 +58,7 @@ void check_corner_count(std::uint64_t n, const std::string& at, std::size_t face
 
 // ---- OFF ------------------------------------------------------------------------------------------
 
-TriangleSoup parse_off(const std::string& bytes, const std::string& source) {
+PolygonSoup parse_off(const std::string& bytes, const std::string& source) {
   LineScanner lines(bytes, source, '#');
   Line header = lines.next_nonblank();
   const auto keyword = header.token();
@@ -92,7 +91,7 @@ TriangleSoup parse_off(const std::string& bytes, const std::string& source) {
     for (std::uint64_t c = 0; c < n; ++c) soup.corners.push_back(l.count("vertex index"));
     soup.end_polygon(l.number_of_line());
   }
-  return fan(soup, source);
+  return soup;
 }
 
 // ---- OBJ ------------------------------------------------------------------------------------------
@@ -114,7 +113,7 @@ bool is_ignored_obj_statement(std::string_view keyword) {
   return std::find(std::begin(ignored), std::end(ignored), keyword) != std::end(ignored);
 }
 
-TriangleSoup parse_obj(const std::string& bytes, const std::string& source, const WarningSink& warn) {
+PolygonSoup parse_obj(const std::string& bytes, const std::string& source, const WarningSink& warn) {
   LineScanner lines(bytes, source, '#');
   PolygonSoup soup;
   std::size_t unsupported = 0, first_unsupported = 0;
@@ -141,7 +140,7 @@ TriangleSoup parse_obj(const std::string& bytes, const std::string& source, cons
     warn(source + ": ignored " + std::to_string(unsupported) + " lines with unsupported OBJ statements (first: line " +
          std::to_string(first_unsupported) + ", '" + first_keyword + "')");
   if (soup.points.empty()) fail(ErrorKind::BadInput, source + ": no vertices ('v' lines); not an OBJ file?");
-  return fan(soup, source);
+  return soup;
 }
 
 // ---- PLY ------------------------------------------------------------------------------------------
@@ -372,7 +371,7 @@ void skip_element(PlyValues& in, const PlyElement& e) {
     }
 }
 
-TriangleSoup parse_ply(const std::string& bytes, const std::string& source) {
+PolygonSoup parse_ply(const std::string& bytes, const std::string& source) {
   const PlyHeader h = parse_ply_header(bytes, source);
   PlyValues in(bytes, source, h);
   PolygonSoup soup;
@@ -389,19 +388,35 @@ TriangleSoup parse_ply(const std::string& bytes, const std::string& source) {
     }
   }
   if (!have_vertices) fail(ErrorKind::BadInput, source + ": PLY file without a 'vertex' element");
-  return fan(soup, source);
+  return soup;
 }
 
-}  // namespace
-
-TriangleSoup parse_polygon_file(const std::string& bytes, const std::string& source, PolygonFormat format,
-                                const WarningSink& warn) {
+PolygonSoup parse_polygons(const std::string& bytes, const std::string& source, PolygonFormat format, const WarningSink& warn) {
   switch (format) {
     case PolygonFormat::off: return parse_off(bytes, source);
     case PolygonFormat::obj: return parse_obj(bytes, source, warn);
     case PolygonFormat::ply: return parse_ply(bytes, source);
   }
   fail(ErrorKind::Internal, "unknown polygon format");
+}
+
+}  // namespace
+
+TriangleSoup parse_polygon_file(const std::string& bytes, const std::string& source, PolygonFormat format,
+                                const WarningSink& warn) {
+  const PolygonSoup polygons = parse_polygons(bytes, source, format, warn);
+  TriangleSoup soup;
+  soup.source = source;
+  soup.corners.reserve(3 * fanned_triangles(polygons));
+  fan(polygons, source, [&](const Vec3& a, const Vec3& b, const Vec3& c) { soup.corners.insert(soup.corners.end(), {a, b, c}); });
+  return soup;
+}
+
+TriangleMesh parse_polygon_mesh(const std::string& bytes, const std::string& source, PolygonFormat format, const WarningSink& warn) {
+  const PolygonSoup polygons = parse_polygons(bytes, source, format, warn);
+  Welder welder(source, fanned_triangles(polygons));
+  fan(polygons, source, [&](const Vec3& a, const Vec3& b, const Vec3& c) { welder.add_facet(a, b, c); });
+  return std::move(welder).finish(warn);
 }
 
 }  // namespace cutcell::io

@@ -8,32 +8,37 @@
 namespace cutcell::io {
 namespace {
 
-std::string lowercase_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext;
-}
+enum class Format { stl, off, obj, ply };
 
-}  // namespace
-
-std::vector<TriangleSoup> read_model(const std::string& path, const WarningSink& warn) {
+Format format_of(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) fail(ErrorKind::BadInput, path + ": is a folder, not a model file");
-  const std::string ext = lowercase_extension(path);
-  if (ext == ".stl") return read_stl(path, warn);
-  if (ext == ".off") return {parse_polygon_file(read_file(path), path, PolygonFormat::off, warn)};
-  if (ext == ".obj") return {parse_polygon_file(read_file(path), path, PolygonFormat::obj, warn)};
-  if (ext == ".ply") return {parse_polygon_file(read_file(path), path, PolygonFormat::ply, warn)};
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".stl") return Format::stl;
+  if (ext == ".off") return Format::off;
+  if (ext == ".obj") return Format::obj;
+  if (ext == ".ply") return Format::ply;
   if (ext.empty()) fail(ErrorKind::BadInput, path + ": no file extension to tell the format (use .stl, .off, .obj or .ply)");
   fail(ErrorKind::BadInput, path + ": unknown model format '" + ext + "' (use .stl, .off, .obj or .ply)");
 }
 
+PolygonFormat polygon_format(Format f) { return f == Format::off ? PolygonFormat::off : f == Format::obj ? PolygonFormat::obj : PolygonFormat::ply; }
+
+}  // namespace
+
+std::vector<TriangleSoup> read_model(const std::string& path, const WarningSink& warn) {
+  const Format format = format_of(path);
+  if (format == Format::stl) return read_stl(path, warn);
+  return {parse_polygon_file(read_file(path), path, polygon_format(format), warn)};
+}
+
 std::vector<WeldedSolid> read_welded_model(const std::string& path, const WarningSink& warn) {
-  const std::string ext = lowercase_extension(path);
-  if (ext == ".stl")
-    if (auto mesh = weld_binary_stl(path, warn)) return std::vector<WeldedSolid>{{"", std::move(*mesh)}};
+  const Format format = format_of(path);
+  if (format != Format::stl) return std::vector<WeldedSolid>{{"", parse_polygon_mesh(read_file(path), path, polygon_format(format), warn)}};
+  if (auto mesh = weld_binary_stl(path, warn)) return std::vector<WeldedSolid>{{"", std::move(*mesh)}};
   std::vector<WeldedSolid> solids;
-  for (const auto& soup : read_model(path, warn)) solids.push_back({soup.name, weld(soup, warn)});
+  for (const auto& soup : read_stl(path, warn)) solids.push_back({soup.name, weld(soup, warn)});
   return solids;
 }
 

@@ -5,6 +5,7 @@
 #include "checks.hpp"
 #include "shapes.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -236,6 +237,39 @@ TEST(StlReader, BinaryWeldedAsReadIsTheWholeFileWelded) {
   EXPECT_EQ(cube[0].name, "cube");
   EXPECT_EQ(cube[0].mesh.triangles.size(), 12u);
   std::filesystem::remove_all(dir);
+}
+
+// Every model file of the test catalogue (good and bad, all four formats) and the reference
+// models: read_welded_model() gives what weld() makes of read_model()'s soups, or the same
+// error, with the same warnings in the same order.
+TEST(Readers, WeldedAsReadIsTheSoupWelded) {
+  std::vector<std::string> files;
+  for (const char* dir : {"/test/data/good", "/test/data/bad", "/reference_models"})
+    for (const auto& e : std::filesystem::directory_iterator(std::string(CUTCELL_SOURCE_DIR) + dir))
+      if (e.path().extension() != ".txt" && e.path().extension() != ".json" && e.is_regular_file()) files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  std::size_t read = 0, refused = 0;
+  for (const auto& f : files) {
+    std::vector<std::string> warned_soup, warned_read;
+    std::vector<io::WeldedSolid> want, got;
+    const std::string soup_error = error_message([&] {
+      const WarningSink warn = [&](const std::string& w) { warned_soup.push_back(w); };
+      for (const auto& soup : io::read_model(f, warn)) want.push_back({soup.name, io::weld(soup, warn)});
+    });
+    const std::string read_error = error_message([&] { got = io::read_welded_model(f, [&](const std::string& w) { warned_read.push_back(w); }); });
+    EXPECT_EQ(read_error, soup_error) << f;
+    EXPECT_EQ(warned_read, warned_soup) << f;
+    ASSERT_EQ(got.size(), want.size()) << f;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].name, want[i].name) << f;
+      EXPECT_EQ(got[i].mesh.vertices, want[i].mesh.vertices) << f;
+      EXPECT_EQ(got[i].mesh.triangles, want[i].mesh.triangles) << f;
+      EXPECT_EQ(got[i].mesh.facet, want[i].mesh.facet) << f;
+    }
+    (soup_error == "no error" ? read : refused) += 1;
+  }
+  EXPECT_GT(read, 20u);
+  EXPECT_GT(refused, 30u);
 }
 
 }  // namespace
