@@ -80,7 +80,8 @@ class Welder {
 
 // A binary STL welded block by block as it is read, without the file or its corners in memory
 // (on the machines measured a first touch of a 4 KiB page costs about 10 us, and the two copies of
-// a 50,000-facet file were 1,500 of them: 29 -> 10 ms for the pulley); none where the file is not
+// a 50,000-facet file were 1,500 of them: 29 -> 10 ms for the pulley in a fresh process, 1.6 ms
+// less in the CLI, whose heaps grow in huge pages, see src/cli/large_pages.cpp); none where the file is not
 // a regular file whose size matches its facet count, or changed while it was read: then
 // read_stl() and weld() take it whole. Errors as parse_stl() gives them.
 std::optional<TriangleMesh> weld_binary_stl(const std::string& path, const WarningSink& warn);
