@@ -79,6 +79,10 @@ PolygonSoup parse_off(const std::string& bytes, const std::string& source) {
                  std::to_string(left) + " bytes that follow (truncated file or wrong counts)");
   PolygonSoup soup;
   soup.points.reserve(nv);
+  // Triangles mostly: a vector grown by doubling had touched twice the memory, each first touch slow.
+  soup.corners.reserve(3 * nf);
+  soup.first.reserve(nf + 1);
+  soup.line.reserve(nf);
   for (std::uint64_t v = 0; v < nv; ++v) {
     Line l = lines.next_nonblank();
     soup.points.push_back({l.number(), l.number(), l.number()});
