@@ -6,6 +6,7 @@
 #include <cutcell/parallel.hpp>
 
 #include <algorithm>
+#include <set>
 #include <map>
 #include <memory>
 #include <cstring>
@@ -304,6 +305,37 @@ TEST(Union, APinchedBodyIsAnErrorNamingItsPinch) {
                            make_body(box({0.75, 0.75, 0.75}, {1.25, 1.25, 1.25}), 2, "cover")};
   EXPECT_NO_THROW(mesh_one(bodies[0], cells_grid(8000)));
   expect_geometry_error(bodies, "bowtie: pinched at (1 1 1)");
+}
+
+// Every triple of a box's corners, in every order, is found exactly when it is one of the box's
+// triangles (-0.0 the same as 0.0); a triple with a point that is no corner, or of a second
+// body's corners, is not found unless it is that body's triangle.
+TEST(Union, InputTrianglesAreFoundByTheirCornersInAnyOrder) {
+  const TriangleMesh a = box({0, 0, 0}, {1, 1, 1}), b = box({2, 0, 0}, {3, 1, 1});
+  const geometry::InputTriangles inputs({&a, &b});
+  std::set<std::array<Vec3, 3>> faces;
+  for (const TriangleMesh* m : {&a, &b})
+    for (const Tri& t : m->triangles) {
+      std::array<Vec3, 3> c{m->vertices[t[0]], m->vertices[t[1]], m->vertices[t[2]]};
+      std::sort(c.begin(), c.end());
+      faces.insert(c);
+    }
+  std::vector<Vec3> corners = a.vertices;
+  corners.insert(corners.end(), b.vertices.begin(), b.vertices.end());
+  std::size_t found = 0;
+  for (std::size_t i = 0; i < corners.size(); ++i)
+    for (std::size_t j = 0; j < corners.size(); ++j)
+      for (std::size_t k = 0; k < corners.size(); ++k) {
+        if (i == j || j == k || i == k) continue;
+        std::array<Vec3, 3> c{corners[i], corners[j], corners[k]};
+        const bool want = faces.count([&] { auto s = c; std::sort(s.begin(), s.end()); return s; }()) > 0;
+        EXPECT_EQ(inputs.contains(c[0], c[1], c[2]), want) << i << " " << j << " " << k;
+        found += want;
+      }
+  EXPECT_EQ(found, 6 * faces.size());
+  EXPECT_TRUE(inputs.contains({-0.0, 0, 0}, {1, 0, -0.0}, {1, 1, 0}) == (faces.count({Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{1, 1, 0}}) > 0));
+  EXPECT_FALSE(inputs.contains({0, 0, 0}, {1, 0, 0}, {0.5, 0.5, 0}));
+  EXPECT_FALSE(geometry::InputTriangles().contains({0, 0, 0}, {1, 0, 0}, {1, 1, 0}));
 }
 
 // The octahedron's top vertex split in two 1e-10 apart, joined by an edge with a sliver each side.
