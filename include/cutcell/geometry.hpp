@@ -100,8 +100,8 @@ struct SliverMends {
 SliverMends mend_rounding_slivers(TriangleMesh& mesh, double tolerance);
 
 // The triangles of a union's input bodies by their corners' positions, in any order: their
-// corners in a position table, the triangles as sorted triples of its ids in a hash set. (A sort
-// of the triangles by their corners took 40-50 ms beside the casting set's union, on the cores the
+// corners in a position table, the triangles as sorted triples of its ids in another. (A sort of
+// the triangles by their corners took 40-50 ms beside the casting set's union, on the cores the
 // union needs.)
 class InputTriangles {
  public:
@@ -110,13 +110,12 @@ class InputTriangles {
   bool contains(const Vec3& a, const Vec3& b, const Vec3& c) const;
 
  private:
-  using Key = std::array<std::uint32_t, 3>;
-  std::size_t slot_of(const Key& k) const;
-  std::uint32_t find(const Key& k) const;  // its index + 1 in triangles_, or 0
-
+  using Key = std::array<std::uint32_t, 3>;  // corner ids, sorted
+  struct KeyWords {
+    std::array<std::uint64_t, 3> operator()(const Key& k) const { return {k[0], k[1], k[2]}; }
+  };
   PositionTable corners_{0};
-  std::vector<Key> triangles_;
-  std::vector<std::uint32_t> slots_;  // index + 1 in triangles_, 0 = empty; at most half full
+  IdTable<Key, KeyWords> triangles_{0};
 };
 
 struct UnionReport {

@@ -451,10 +451,7 @@ InputTriangles::InputTriangles(const std::vector<const TriangleMesh*>& meshes) {
   std::size_t triangles = 0;
   for (const TriangleMesh* m : meshes) triangles += m->triangles.size();
   corners_ = PositionTable(triangles / 2 + 1);
-  std::size_t n = 16;
-  while (n < 2 * triangles) n *= 2;
-  slots_.assign(n, 0);
-  triangles_.reserve(triangles);
+  triangles_ = IdTable<Key, KeyWords>(triangles);
   std::vector<std::uint32_t> id;
   for (const TriangleMesh* m : meshes) {
     id.resize(m->vertices.size());
@@ -462,33 +459,16 @@ InputTriangles::InputTriangles(const std::vector<const TriangleMesh*>& meshes) {
     for (const Tri& t : m->triangles) {
       Key k{id[t[0]], id[t[1]], id[t[2]]};
       std::sort(k.begin(), k.end());
-      std::size_t s = slot_of(k);
-      while (slots_[s] != 0 && triangles_[slots_[s] - 1] != k) s = (s + 1) & (slots_.size() - 1);
-      if (slots_[s] == 0) triangles_.push_back(k), slots_[s] = std::uint32_t(triangles_.size());
+      triangles_.insert(k);
     }
   }
-}
-
-std::size_t InputTriangles::slot_of(const Key& k) const {
-  std::uint64_t h = 0x9e3779b97f4a7c15ull;
-  for (const std::uint32_t x : k) {
-    h = (h ^ x) * 0xbf58476d1ce4e5b9ull;
-    h ^= h >> 31;
-  }
-  return std::size_t(h) & (slots_.size() - 1);
-}
-
-std::uint32_t InputTriangles::find(const Key& k) const {
-  if (slots_.empty()) return 0;
-  for (std::size_t s = slot_of(k);; s = (s + 1) & (slots_.size() - 1))
-    if (slots_[s] == 0 || triangles_[slots_[s] - 1] == k) return slots_[s];
 }
 
 bool InputTriangles::contains(const Vec3& a, const Vec3& b, const Vec3& c) const {
   Key k{corners_.find(a), corners_.find(b), corners_.find(c)};
   if (k[0] == PositionTable::kNone || k[1] == PositionTable::kNone || k[2] == PositionTable::kNone) return false;
   std::sort(k.begin(), k.end());
-  return find(k) != 0;
+  return triangles_.find(k) != triangles_.kNone;
 }
 
 std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs) {
