@@ -9,9 +9,9 @@ int fill_command(const std::vector<std::string>& args);
 int asm_command(const std::vector<std::string>& args);
 
 // Keeps freed memory in malloc's heap for the next allocations instead of giving it back to the
-// kernel (src/cli/large_pages.cpp says why): for commands whose stages or steps allocate again
-// what the previous one freed (`mesh`, `asm`).
-void reuse_freed_memory();
+// kernel, and has the heaps grow 64 MiB at a time (src/cli/large_pages.cpp says why): for
+// commands whose stages or steps allocate again what the previous one freed (`mesh`, `asm`).
+void tune_heap_for_reuse_and_growth();
 
 // Starts the process again with glibc's huge-page heaps switched on, unless they are set either
 // way already (src/cli/large_pages.cpp says why); returns only when no restart happened.

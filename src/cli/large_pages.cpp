@@ -36,7 +36,7 @@
 // output on tmpfs, medians of per-round differences): at 129,500 cells pulley total -13 ms (9 of
 // 9), casting set -34 ms (6 of 9, its union -24); at 3.5 million -21 and -36 ms; at 16 million
 // -19 and -38 ms; 4 MiB gained half as much, 256 MiB no more than 64.
-void cutcell::cli::reuse_freed_memory() {
+void cutcell::cli::tune_heap_for_reuse_and_growth() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest; bigger blocks are still mapped
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
   ::mallopt(M_TOP_PAD, 64 << 20);

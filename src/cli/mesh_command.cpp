@@ -125,7 +125,7 @@ int mesh_command(const std::vector<std::string>& args) {
     reporter.progress = [&](const std::string& stage) {
       if (elapsed() >= 1.0) std::fprintf(stderr, "cutcell: [%7.2f s] %s\n", elapsed(), stage.c_str());
     };
-  reuse_freed_memory();
+  tune_heap_for_reuse_and_growth();
   MeshResult result = run_mesher(options, reporter);
   if (reporter.progress) reporter.progress("write");
   out.total_seconds = elapsed();

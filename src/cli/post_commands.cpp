@@ -117,7 +117,7 @@ int asm_command(const std::vector<std::string>& args) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (!std::filesystem::is_directory(dir)) fail(ErrorKind::BadInput, dir + ": cannot create output folder");
-  reuse_freed_memory();
+  tune_heap_for_reuse_and_growth();
   const post::ShapeMapper mapper(mesh, options);
   const post::PointWeld weld(mesh.points);
   std::vector<std::string> names;
