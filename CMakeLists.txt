@@ -65,6 +65,7 @@ add_library(cutcell_lib STATIC
   src/mesh/candidates.cpp
   src/mesh/clip.cpp
   src/mesh/fractions.cpp
+  src/threads.cpp
   src/mesher.cpp
   src/io/ccm_reader.cpp
   src/post/fill.cpp

@@ -76,7 +76,7 @@ void for_each_inside_run(const Grid& g, const mesh::LineCrossings& lc, std::int6
 // Returns the volume of the cells that lie inside this body by that rule. The cells are written
 // side by side, layer by layer (the first write of a page is a page fault, 3 GB of them at 10^9
 // cells); the volume is summed after, on one thread, in row order as always.
-double classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r, int threads) {
+double classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::uint16_t body_id, MeshResult& r, Threads threads) {
   const auto& lc = crossings.lines[0];
   parallel_for(std::size_t(g.dims[2]), threads, [&](std::size_t k) {
     for (std::int64_t j = 0; j < g.dims[1]; ++j) {
@@ -170,7 +170,7 @@ struct Outcome {
   }
 };
 template <class Fn>
-std::vector<Outcome> side_by_side(std::size_t items, const std::vector<std::size_t>& order, int threads, Fn&& fn) {
+std::vector<Outcome> side_by_side(std::size_t items, const std::vector<std::size_t>& order, Threads threads, Fn&& fn) {
   std::vector<Outcome> out(items);
   parallel_for(order.size(), threads, [&](std::size_t k) {
     Outcome& o = out[order[k]];
@@ -196,14 +196,13 @@ std::vector<std::size_t> all_of(std::size_t n) {
 // The topology checks of the bodies `which` side by side, the largest first (each is serial; the
 // casting set's fourteen took 25 ms one after another).
 std::vector<Outcome> check_topologies(std::vector<Body>& bodies, const std::vector<std::size_t>& which, std::vector<geometry::BodyCheck>& checks,
-                                      int threads) {
+                                      Threads threads) {
   return side_by_side(bodies.size(), largest_first(which, [&](std::size_t i) { return bodies[i].mesh.triangles.size(); }), threads,
                       [&](std::size_t i, const WarningSink& warn) { checks[i] = geometry::check_topology(bodies[i], warn); });
 }
-}  // namespace
 
 // The files are read side by side, the largest first (a casting set is a dozen files).
-std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter, int threads) {
+std::vector<Body> read_bodies_on(const std::vector<std::string>& inputs, const Reporter& reporter, Threads threads) {
   if (inputs.empty()) fail(ErrorKind::Usage, "no input model given");
   std::vector<std::vector<Body>> per_file(inputs.size());
   auto file_size = [&](std::size_t i) {
@@ -211,7 +210,7 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
     const auto n = std::filesystem::file_size(inputs[i], ec);
     return ec ? std::size_t(0) : std::size_t(n);
   };
-  const auto outcomes = side_by_side(inputs.size(), largest_first(all_of(inputs.size()), file_size), resolve_threads(threads), [&](std::size_t i, const WarningSink& warn) {
+  const auto outcomes = side_by_side(inputs.size(), largest_first(all_of(inputs.size()), file_size), threads, [&](std::size_t i, const WarningSink& warn) {
     for (auto& solid : io::read_welded_model(inputs[i], warn)) {
       Body b;
       b.source = solid.name.empty() ? inputs[i] : inputs[i] + " (solid '" + solid.name + "')";
@@ -230,8 +229,6 @@ std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Repo
   if (bodies.size() > 65535) fail(ErrorKind::BadInput, "more than 65535 bodies");
   return bodies;
 }
-
-namespace {
 
 // Reports each body's topology outcome and then its self-intersection test (`crossings(i)`, which
 // throws its error), body after body: the first error is that of the first body with one, whatever
@@ -253,9 +250,9 @@ void report_in_order(const std::vector<Outcome>& topology, const WarningSink& wa
 // otherwise (it dropped facets or vertices). Reported as validate_bodies does: the check's
 // warnings and error first.
 // `union_inputs`: the body is a union's, tested near what it changed (see changed_triangles).
-geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles* union_inputs, const WarningSink& warn, int threads) {
+geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles* union_inputs, const WarningSink& warn, Threads threads) {
   // On one thread run_beside() runs the check first, which would wait for the set-up for ever.
-  if (threads < 2) throw std::logic_error("check_body_beside: needs two threads");
+  if (threads.count() < 2) throw std::logic_error("check_body_beside: needs two threads");
   const TriangleMesh copy = body.mesh;
   std::vector<std::uint8_t> changed;
   std::optional<geometry::SelfIntersectionTest> test;
@@ -283,7 +280,7 @@ geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles
       [&] {
         try {
           if (union_inputs) changed = geometry::changed_triangles(copy, *union_inputs);
-          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads));
+          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads.count()));
         } catch (...) {
           set_up_error = std::current_exception();
         }
@@ -292,7 +289,8 @@ geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles
           ready = true;
         }
         set_up.notify_all();
-        if (test) parallel_for(std::size_t(threads - 1), threads - 1, [&](std::size_t) { test->work(); });
+        const Threads others = threads.with_count(threads.count() - 1);
+        if (test) parallel_for(std::size_t(others.count()), others, [&](std::size_t) { test->work(); });
       });
   topology.report(warn);
   if (body.mesh.triangles.size() == copy.triangles.size() && body.mesh.vertices.size() == copy.vertices.size()) {
@@ -309,14 +307,14 @@ geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles
 // other (its warnings, then its first error). After a union, only the bodies it made are checked,
 // their self-intersections near what it changed; the others keep their check from before it.
 std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, const WarningSink& warn,
-                                                 const geometry::UnionReport* unions, int threads,
+                                                 const geometry::UnionReport* unions, Threads threads,
                                                  const std::vector<geometry::BodyCheck>& before = {}) {
   std::vector<geometry::BodyCheck> checks(bodies.size());
   std::vector<std::size_t> which;
   for (std::size_t i = 0; i < bodies.size(); ++i)
     if (!unions || unions->input_of[i] < 0) which.push_back(i);
     else checks[i] = before.at(std::size_t(unions->input_of[i]));
-  if (which.size() == 1 && threads > 1) {
+  if (which.size() == 1 && threads.count() > 1) {
     const std::size_t i = which.front();
     std::size_t group = 0;  // the union bodies come in the order of their groups: this one's
     for (std::size_t k = 0; k < i; ++k) group += unions && unions->input_of[k] < 0;
@@ -339,7 +337,7 @@ std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, cons
 // union (the inputs passed): the checks give them no advice to repair a model (Body::is_union),
 // this says what to do instead.
 std::vector<geometry::BodyCheck> validate_union(std::vector<Body>& bodies, const WarningSink& warn, const geometry::UnionReport& unions,
-                                                int threads, const std::vector<geometry::BodyCheck>& before) {
+                                                Threads threads, const std::vector<geometry::BodyCheck>& before) {
   try {
     return validate_bodies(bodies, warn, &unions, threads, before);
   } catch (const Error& e) {
@@ -397,13 +395,13 @@ class SharedChecks {
 // union waits for them where it must, helping (see SharedChecks, union_intersecting_bodies). Warnings and errors come as
 // if the tests had run first: the inputs', body by body, then the union's. Casting set: 0.05 s of
 // tests hidden under a 0.2 s corefinement.
-void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& reporter, int threads) {
+void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& reporter, Threads threads) {
   std::vector<Outcome> topology;
   bool beside = false;
   clock.run("validate", [&] {
     r.checks.assign(r.bodies.size(), {});
     topology = check_topologies(r.bodies, all_of(r.bodies.size()), r.checks, threads);
-    beside = threads > 1 && std::none_of(topology.begin(), topology.end(), [](const Outcome& o) { return bool(o.error); }) &&
+    beside = threads.count() > 1 && std::none_of(topology.begin(), topology.end(), [](const Outcome& o) { return bool(o.error); }) &&
              geometry::any_boxes_meet(r.bodies);
     if (!beside)
       report_in_order(topology, reporter.warning, [&](std::size_t i) { geometry::check_self_intersections(r.bodies[i], nullptr, threads); });
@@ -440,9 +438,14 @@ void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& report
 }
 }  // namespace
 
+std::vector<Body> read_bodies(const std::vector<std::string>& inputs, const Reporter& reporter, int threads) {
+  return read_bodies_on(inputs, reporter, resolve_threads(threads));
+}
+
 MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, const Reporter& reporter) {
   MeshResult r;
-  const int threads = r.threads = resolve_threads(settings.threads);
+  std::optional<ThreadPool> own;
+  const Threads threads(r.threads = resolve_threads(settings.threads), settings.pool ? *settings.pool : own.emplace());
   const GridRequest& request = settings.grid;
   StageClock clock(r, reporter);
   r.bodies = std::move(bodies);
@@ -538,9 +541,12 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
 
 MeshResult run_mesher(const MeshOptions& options, const Reporter& reporter) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto bodies = read_bodies(options.inputs, reporter, options.settings.threads);
+  std::optional<ThreadPool> own;
+  MeshSettings settings = options.settings;
+  if (!settings.pool) settings.pool = &own.emplace();  // the reading's threads then mesh
+  auto bodies = read_bodies_on(options.inputs, reporter, Threads(resolve_threads(settings.threads), *settings.pool));
   const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  MeshResult r = mesh_bodies(std::move(bodies), options.settings, reporter);
+  MeshResult r = mesh_bodies(std::move(bodies), settings, reporter);
   r.timings.insert(r.timings.begin(), {"read", read_seconds});
   return r;
 }

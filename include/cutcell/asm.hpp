@@ -5,6 +5,7 @@
 // holding fluid, kept on the fluid side of the free surface).
 #include <cutcell/ccm.hpp>
 #include <cutcell/position_table.hpp>
+#include <cutcell/threads.hpp>
 
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@ struct AsmOptions {
   NodeAverage average = NodeAverage::Cells;
   bool check_containment = true;  // measure max_outside (costs a nearest-face search per point)
   int threads = 0;                // 0: all cores; the surface is the same for any count
+  ThreadPool* pool = nullptr;     // the command's, not owned (one for every step); none: each call starts its own
 };
 
 enum class SurfacePart : std::uint8_t { FreeSurface = 0, WettedWall = 1 };

@@ -7,6 +7,7 @@
 #include <cutcell/buffer.hpp>
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
+#include <cutcell/threads.hpp>
 
 #include <vector>
 
@@ -22,6 +23,6 @@ struct CellTriangle {
 };
 
 // Sorted by cell, then triangle, without repeats.
-Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads);
+Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, Threads threads);
 
 }  // namespace cutcell::mesh

@@ -6,6 +6,7 @@
 // in a canonical way, so a point shared by neighbouring cells gets bit-identical coordinates.
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
+#include <cutcell/threads.hpp>
 
 #include <algorithm>
 #include <array>
@@ -85,7 +86,7 @@ struct TriangleView {
 };
 
 // Fills mesh.normal_sign (after any re-orientation of the mesh).
-void prepare_normal_signs(TriangleMesh& mesh, int threads);
+void prepare_normal_signs(TriangleMesh& mesh, Threads threads);
 
 // Constructions shared by clipping and the line walk (one function, so one value per point).
 Vec3 edge_point(const TriangleView& t, int edge, int a, double A);

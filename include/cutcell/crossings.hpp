@@ -4,6 +4,7 @@
 // edge length at once (DESIGN.md "Edge (1D)").
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
+#include <cutcell/threads.hpp>
 
 #include <vector>
 
@@ -35,6 +36,6 @@ struct Crossings {
 // Finds the crossings of every grid line with the body's triangles (triangle-based: each triangle
 // visits only the lines that pierce it). Throws Error(Geometry) when a line walk finds the inside
 // state leaving {0, 1} (nested shells oriented alike, or overlapping parts of one body).
-Crossings compute_crossings(const Grid& grid, const Body& body, int threads);
+Crossings compute_crossings(const Grid& grid, const Body& body, Threads threads);
 
 }  // namespace cutcell::mesh

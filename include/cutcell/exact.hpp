@@ -30,7 +30,7 @@ class ExactCells {
 
 // Replaces the values of flagged cells by exact ones, and the shared faces of their neighbours
 // by the same exact values (so a face keeps one value). Returns how many cells were recomputed.
-std::size_t recompute_flagged(const Grid& grid, const Body& body, const mesh::Crossings& crossings, mesh::BodyCells& cells, int threads);
+std::size_t recompute_flagged(const Grid& grid, const Body& body, const mesh::Crossings& crossings, mesh::BodyCells& cells, Threads threads);
 
 struct Deviation {
   CellId cell;
@@ -50,7 +50,7 @@ struct VerifyReport {
 
 // Compares every cut cell of the body on both paths and adds to `report`.
 void verify_exact(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const mesh::BodyCells& cells, double tolerance,
-                  int threads, VerifyReport& report);
+                  Threads threads, VerifyReport& report);
 // Compares every cut cell with a CGAL Nef polyhedron intersection of the cell box and the solid.
 void verify_nef(const Grid& grid, const Body& body, const mesh::BodyCells& cells, double tolerance, VerifyReport& report);
 

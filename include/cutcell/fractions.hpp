@@ -58,7 +58,7 @@ struct BodyCells {
 };
 
 // Runs on up to `threads` threads; the result does not depend on their number.
-BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings, int threads);
+BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings, Threads threads);
 
 // Face area fraction of a face of a cell that is not a cut cell: the plain voxel value.
 inline double voxel_face_fraction(bool inside_here, bool inside_there) { return inside_here && inside_there ? 1.0 : 0.0; }

@@ -2,6 +2,7 @@
 // Validation of the input bodies before meshing (closed, manifold, consistently oriented,
 // outward, free of self-intersections) and the union of bodies that intersect.
 #include <cutcell/io.hpp>
+#include <cutcell/threads.hpp>
 
 #include <functional>
 #include <memory>
@@ -40,7 +41,7 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 // checked where corefinement cut it, not all over again. The mesh must be welded and free of
 // collinear triangles (check_topology makes it so).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
-                                                                        std::size_t max_pairs, int threads = 1);
+                                                                        std::size_t max_pairs, Threads threads = {});
 // The same test set up once and then run slab by slab (slabs across the model, see
 // intersections.cpp) by any threads that call work(), each claiming the slabs left: a thread can
 // join when it becomes free (the topology check of the same body, say, runs on a copy beside the
@@ -78,7 +79,7 @@ SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes,
 // thread.
 bool free_of_crossings_among(const TriangleMesh& mesh, const std::vector<std::uint8_t>& flagged);
 // Throws Error(Geometry) naming the file and the facets of the first intersecting pair.
-void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr, int threads = 1);
+void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed = nullptr, Threads threads = {});
 // The same from a test run on the body's mesh, or on a copy of it that numbers its triangles the same.
 void check_self_intersections(const Body& body, SelfIntersectionTest& test);
 
@@ -148,7 +149,7 @@ bool any_boxes_meet(const std::vector<Body>& bodies);
 // bodies, which the corefinements cut or compare, are tested first (free_of_crossings_among).
 // Without it, the bodies must have passed those tests.
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
-                                      int threads = 1, const std::function<void()>& inputs_checked = {});
+                                      Threads threads = {}, const std::function<void()>& inputs_checked = {});
 
 // Per triangle of `mesh`: 1 where it is not one of `inputs` (see UnionReport::Group).
 std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs);

@@ -7,6 +7,7 @@
 #include <cutcell/geometry.hpp>
 #include <cutcell/grid.hpp>
 #include <cutcell/io.hpp>
+#include <cutcell/threads.hpp>
 
 #include <functional>
 #include <string>
@@ -20,6 +21,7 @@ enum class Verify { None, Exact, Nef };
 struct MeshSettings {
   GridRequest grid;
   int threads = 0;             // 0: all cores; results are bit-identical for any count
+  ThreadPool* pool = nullptr;  // the command's, not owned; none: the call starts its own
   bool union_bodies = true;    // false: --no-union, each body meshed on its own
   bool exact_recompute = true; // recompute the cells the fast path flags on the exact path
   Verify verify = Verify::None;

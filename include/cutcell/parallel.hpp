@@ -1,7 +1,10 @@
 #pragma once
 // Fork-join over index ranges. Work is cut into chunks whose boundaries do not depend on the
 // thread count, and every chunk writes only its own output, merged by the caller in chunk order:
-// results are bit-identical for any number of threads.
+// results are bit-identical for any number of threads. The threads come from the caller's pool
+// (threads.hpp).
+#include <cutcell/threads.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
@@ -18,11 +21,16 @@ inline int resolve_threads(int requested) {
   return hw ? int(hw) : 1;
 }
 
+// `requested` threads (0: all cores) from `pool`, or from a pool of each call's own without one.
+inline Threads threads_from(int requested, ThreadPool* pool) {
+  return pool ? Threads(resolve_threads(requested), *pool) : Threads(resolve_threads(requested));
+}
+
 // Calls fn(chunk) for chunk = 0..chunks-1 on up to `threads` threads. An exception thrown by a
 // chunk is rethrown here after all threads have stopped.
 template <class Fn>
-void parallel_for(std::size_t chunks, int threads, Fn&& fn) {
-  const std::size_t workers = std::min<std::size_t>(std::max(1, threads), chunks);
+void parallel_for(std::size_t chunks, Threads threads, Fn&& fn) {
+  const std::size_t workers = std::min<std::size_t>(std::size_t(threads.count()), chunks);
   if (workers <= 1) {
     for (std::size_t c = 0; c < chunks; ++c) fn(c);
     return;
@@ -44,10 +52,8 @@ void parallel_for(std::size_t chunks, int threads, Fn&& fn) {
       }
     }
   };
-  std::vector<std::jthread> pool;
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  pool.clear();
+  const std::function<void()> task = work;
+  threads.run(workers - 1, task, task);
   if (error) std::rethrow_exception(error);
 }
 
@@ -57,7 +63,7 @@ void parallel_for(std::size_t chunks, int threads, Fn&& fn) {
 // cache line then travels between the cores with every push_back (that had halved the clip
 // stage's gain from a second thread).
 template <class T, class Fn>
-void parallel_fill(std::vector<T>& outputs, int threads, Fn&& fn) {
+void parallel_fill(std::vector<T>& outputs, Threads threads, Fn&& fn) {
   parallel_for(outputs.size(), threads, [&](std::size_t chunk) {
     T out = std::move(outputs[chunk]);
     fn(chunk, out);
@@ -69,27 +75,29 @@ void parallel_fill(std::vector<T>& outputs, int threads, Fn&& fn) {
 // threads < 2), and rethrows the first exception of either once both have stopped. For a task that
 // can go along with one that uses a single thread (the union's corefinement).
 template <class Main, class Beside>
-void run_beside(int threads, Main&& main, Beside&& beside) {
-  if (threads < 2) {
+void run_beside(Threads threads, Main&& main, Beside&& beside) {
+  if (threads.count() < 2) {
     main();
     beside();
     return;
   }
   std::exception_ptr beside_error, main_error;
-  {
-    std::jthread worker([&] {
-      try {
-        beside();
-      } catch (...) {
-        beside_error = std::current_exception();
-      }
-    });
-    try {
-      main();
-    } catch (...) {
-      main_error = std::current_exception();
-    }
-  }
+  threads.run(
+      1,
+      [&] {
+        try {
+          beside();
+        } catch (...) {
+          beside_error = std::current_exception();
+        }
+      },
+      [&] {
+        try {
+          main();
+        } catch (...) {
+          main_error = std::current_exception();
+        }
+      });
   if (main_error) std::rethrow_exception(main_error);
   if (beside_error) std::rethrow_exception(beside_error);
 }
@@ -105,7 +113,7 @@ inline std::vector<std::size_t> chunk_bounds(std::size_t n, std::size_t grain) {
 // Sorts v by `less` on up to `threads` threads: runs of a fixed size are sorted side by side and
 // merged pairwise, so the result (also the order of equal elements) is the same for any count.
 template <class T, class Less>
-void parallel_sort(std::vector<T>& v, Less less, int threads) {
+void parallel_sort(std::vector<T>& v, Less less, Threads threads) {
   constexpr std::size_t kRun = std::size_t(1) << 16;
   auto bounds = chunk_bounds(v.size(), kRun);
   parallel_for(bounds.size() - 1, threads, [&](std::size_t c) { std::sort(v.begin() + std::ptrdiff_t(bounds[c]), v.begin() + std::ptrdiff_t(bounds[c + 1]), less); });

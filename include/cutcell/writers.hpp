@@ -13,6 +13,7 @@ struct OutputOptions {
   int precision = 6;  // digits after the decimal point in cells.txt
   double total_seconds = 0;
   int threads = 0;  // files written side by side (0: all cores)
+  ThreadPool* pool = nullptr;  // the command's, not owned; none: the call starts its own
   // Which files to write (--format); summary.json is always written.
   bool cells_txt = true, grid_vti = true, surface_vtp = true, mesh_ccm = true;
 };

@@ -174,7 +174,7 @@ ExactCells::ExactCells(const Grid& grid, const Body& body, const mesh::Crossings
 ExactCells::~ExactCells() = default;
 CellValues ExactCells::compute(CellId cell) const { return impl_->compute(cell); }
 
-std::size_t recompute_flagged(const Grid& grid, const Body& body, const mesh::Crossings& crossings, mesh::BodyCells& cells, int threads) {
+std::size_t recompute_flagged(const Grid& grid, const Body& body, const mesh::Crossings& crossings, mesh::BodyCells& cells, Threads threads) {
   std::vector<std::size_t> flagged;
   for (std::size_t i = 0; i < cells.cells.size(); ++i)
     if (cells.cells[i].flagged && cells.cells[i].cut) flagged.push_back(i);
@@ -200,7 +200,7 @@ std::size_t recompute_flagged(const Grid& grid, const Body& body, const mesh::Cr
 }
 
 void verify_exact(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const mesh::BodyCells& cells, double tolerance,
-                  int threads, VerifyReport& report) {
+                  Threads threads, VerifyReport& report) {
   const auto t0 = std::chrono::steady_clock::now();
   report.method = "exact";
   const ExactCells ex(grid, body, crossings, cells.candidates);

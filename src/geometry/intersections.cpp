@@ -504,9 +504,9 @@ Pairs SelfIntersectionTest::pairs() {
   return all;
 }
 
-Pairs self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, int threads) {
-  SelfIntersectionTest test(mesh, changed, max_pairs, threads <= 1 ? 1 : std::size_t(threads));
-  parallel_for(std::size_t(std::max(threads, 1)), threads, [&](std::size_t) { test.work(); });
+Pairs self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, Threads threads) {
+  SelfIntersectionTest test(mesh, changed, max_pairs, std::size_t(threads.count()));
+  parallel_for(std::size_t(threads.count()), threads, [&](std::size_t) { test.work(); });
   return test.pairs();
 }
 
@@ -606,7 +606,7 @@ void fail_on_first_crossing(const Body& body, const Pairs& pairs) {
 }
 }  // namespace
 
-void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed, int threads) {
+void check_self_intersections(const Body& body, const std::vector<std::uint8_t>* changed, Threads threads) {
   fail_on_first_crossing(body, self_intersections(body.mesh, changed, 1, threads));
 }
 

@@ -163,7 +163,7 @@ TriangleMesh welded(const std::vector<Vec3>& points, const Mesh& sm) {
 // evaluated it. Casting set: the rounding 29 -> 13 ms on two threads.
 // A mesh with removed elements (a corefinement's result in place) is taken as it is: collecting the
 // garbage took 8 ms on the casting set.
-TriangleMesh to_rounded(const ExactMesh& sm, int threads) {
+TriangleMesh to_rounded(const ExactMesh& sm, Threads threads) {
   std::vector<Vec3> rounded(sm.num_vertices());  // by index, removed vertices included
   const auto bounds = chunk_bounds(rounded.size(), 2048);
   parallel_for(bounds.size() - 1, threads, [&](std::size_t c) {
@@ -490,7 +490,7 @@ bool any_boxes_meet(const std::vector<Body>& bodies) {
 }
 
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
-                                      int threads, const std::function<void()>& inputs_checked) {
+                                      Threads threads, const std::function<void()>& inputs_checked) {
   UnionReport report;
   if (bodies.size() < 2) return report;
   std::vector<Bounds> bounds(bodies.size());

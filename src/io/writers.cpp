@@ -428,7 +428,7 @@ void write_outputs(const MeshResult& r, const OutputOptions& options) {
   writers.push_back({"summary.json", [&](std::ostream& o) { write_summary_json(r, options.total_seconds, names, o); }});
   std::vector<std::unique_ptr<AtomicFile>> files;
   for (const auto& [name, writer] : writers) files.push_back(std::make_unique<AtomicFile>(dir / name));
-  parallel_for(writers.size(), resolve_threads(options.threads), [&](std::size_t k) {
+  parallel_for(writers.size(), threads_from(options.threads, options.pool), [&](std::size_t k) {
     files[k]->write(writers[k].second);
   });
   for (auto& f : files) f->commit();  // all complete: now replace the old files

@@ -118,7 +118,7 @@ void sort_by_low_cell_bits(Buffer<CellTriangle>& items, Buffer<CellTriangle>& tm
 // ranges (by the top bits of the cell id), each part scattering its own, and each bucket is sorted
 // by the remaining bits on its own: side by side, where one radix sort of all pairs ran on one
 // thread (20 ms at 16 million cells). The buckets depend on the grid only.
-Buffer<CellTriangle> sort_by_cell(std::vector<std::vector<CellTriangle>>& parts, std::int64_t cell_count, int threads) {
+Buffer<CellTriangle> sort_by_cell(std::vector<std::vector<CellTriangle>>& parts, std::int64_t cell_count, Threads threads) {
   int bits = 1;
   while (bits < 32 && (std::int64_t(1) << bits) < cell_count) ++bits;
   constexpr int kBucketBits = 8;
@@ -150,7 +150,7 @@ Buffer<CellTriangle> sort_by_cell(std::vector<std::vector<CellTriangle>>& parts,
 
 }  // namespace
 
-Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, int threads) {
+Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh, Threads threads) {
   Vec3 tol;
   for (int a = 0; a < 3; ++a)
     tol[a] = 1e-6 * grid.spacing[a] + 1e-13 * (std::abs(grid.plane[a].front()) + std::abs(grid.plane[a].back()));

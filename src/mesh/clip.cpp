@@ -87,7 +87,7 @@ void clip_by_plane(const TriangleView& t, const ClippedPolygon& in, int q, doubl
 
 }  // namespace
 
-void prepare_normal_signs(TriangleMesh& mesh, int threads) {
+void prepare_normal_signs(TriangleMesh& mesh, Threads threads) {
   mesh.normal_sign.resize(mesh.triangles.size());
   const auto bounds = chunk_bounds(mesh.triangles.size(), 1 << 14);
   parallel_for(bounds.size() - 1, threads, [&](std::size_t c) {

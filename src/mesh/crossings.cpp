@@ -71,7 +71,7 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::size_t t_begin
   }
 }
 
-LineCrossings build_axis(const Grid& grid, const Body& body, int d, int threads) {
+LineCrossings build_axis(const Grid& grid, const Body& body, int d, Threads threads) {
   // Small chunks: a few large triangles pierced by many lines (a flat face across the lines) can
   // make one chunk several times the work of the others.
   const auto bounds = chunk_bounds(body.mesh.triangles.size(), 1024);
@@ -130,7 +130,7 @@ LineCrossings build_axis(const Grid& grid, const Body& body, int d, int threads)
 
 }  // namespace
 
-Crossings compute_crossings(const Grid& grid, const Body& body, int threads) {
+Crossings compute_crossings(const Grid& grid, const Body& body, Threads threads) {
   Crossings c;
   for (int d = 0; d < 3; ++d) c.lines[d] = build_axis(grid, body, d, threads);
   return c;

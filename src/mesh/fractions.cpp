@@ -71,7 +71,7 @@ class CellBuilder {
   CellBuilder(const Grid& grid, const Body& body, const Crossings& crossings)
       : grid_(grid), body_(body), crossings_(crossings), stride_{1, grid.dims[0], grid.dims[0] * grid.dims[1]} {}
 
-  BodyCells build(int threads) {
+  BodyCells build(Threads threads) {
     BodyCells out;
     out.body = body_.id;
     // (triangles) -> (cell, triangle) candidates
@@ -158,7 +158,7 @@ class CellBuilder {
   // (nine points a candidate left more than half of each stretch unused: the pulley at 129,500
   // cells, peak memory 104 -> 75 MB). Also finds and clips the walls.
   void make_room(const Buffer<CellTriangle>& candidates, const std::vector<std::size_t>& bounds, std::vector<ClipChunk>& chunks,
-                 BodyCells& out, int threads) {
+                 BodyCells& out, Threads threads) {
     const std::size_t triangles = body_.mesh.triangles.size();
     std::vector<std::uint8_t> most_corners(triangles), flat(triangles);
     const auto triangle_bounds = chunk_bounds(triangles, kGrain);
@@ -404,7 +404,7 @@ class CellBuilder {
 
 }  // namespace
 
-BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings, int threads) {
+BodyCells compute_body_cells(const Grid& grid, const Body& body, const Crossings& crossings, Threads threads) {
   return CellBuilder(grid, body, crossings).build(threads);
 }
 

@@ -177,7 +177,7 @@ void ShapeMapper::node_field(const std::vector<float>& fill, std::vector<float>&
   // Only cells of the part speak for a node. Each node layer k takes the part's cells of layers
   // k - 1 and k in id order, so every node adds its up to eight cells in the same order for any
   // thread count; only the part's cells are visited.
-  parallel_for(std::size_t(nz + 1), resolve_threads(options_.threads), [&](std::size_t k) {
+  parallel_for(std::size_t(nz + 1), threads_from(options_.threads, options_.pool), [&](std::size_t k) {
     float* sum = nodes.data() + k * layer;
     float* weight = weights.data() + k * layer;
     for (std::size_t cl = k > 0 ? k - 1 : 0; cl <= std::min(k, std::size_t(nz - 1)); ++cl)
@@ -213,7 +213,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   // layers of cells, so big chunks would leave one thread with all the work.
   const auto bounds = chunk_bounds(open_cells_.size(), 256);
   std::vector<AsmSurface> parts(bounds.size() - 1);
-  parallel_fill(parts, resolve_threads(options_.threads), [&](std::size_t chunk, AsmSurface& out) {
+  parallel_fill(parts, threads_from(options_.threads, options_.pool), [&](std::size_t chunk, AsmSurface& out) {
   auto emit = [&](const Poly& p, SurfacePart part) {
     out.polygons.push_back({part, std::uint32_t(out.points.size()), std::uint32_t(p.size())});
     out.points.insert(out.points.end(), p.begin(), p.end());
@@ -398,7 +398,7 @@ AsmSurface ShapeMapper::map(const std::vector<float>& fill) const {
   }
   out.points.resize(point_at.back());
   out.polygons.resize(poly_at.back());
-  parallel_for(parts.size(), resolve_threads(options_.threads), [&](std::size_t k) {
+  parallel_for(parts.size(), threads_from(options_.threads, options_.pool), [&](std::size_t k) {
     std::copy(parts[k].points.begin(), parts[k].points.end(), out.points.begin() + std::ptrdiff_t(point_at[k]));
     for (std::size_t p = 0; p < parts[k].polygons.size(); ++p) {
       auto poly = parts[k].polygons[p];

@@ -6,6 +6,8 @@
 #include <cutcell/parallel.hpp>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <set>
 #include <map>
 #include <memory>
@@ -760,6 +762,67 @@ TEST(Threads, RunBesideRunsBothAndRethrowsTheirErrors) {
     } catch (...) {
       ADD_FAILURE() << "not the main task's error, " << threads << " thread(s)";
     }
+  }
+}
+
+// Whether `count` threads are in here at once: each waits for the others (up to 10 s, so that a
+// pool that made a task wait behind another fails instead of hanging).
+class Meeting {
+ public:
+  explicit Meeting(int count) : count_(count) {}
+  bool attend() {
+    ++arrived_;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (arrived_ < count_)
+      if (std::chrono::steady_clock::now() > deadline) return false;
+    return true;
+  }
+
+ private:
+  const int count_;
+  std::atomic<int> arrived_{0};
+};
+
+TEST(Threads, APoolRunsHelpersAtOnceAndKeepsThemForTheNextLoop) {
+  ThreadPool pool;
+  for (int loop = 0; loop < 5; ++loop) {
+    Meeting all(3);
+    std::atomic<int> met{0};
+    parallel_for(3, Threads(3, pool), [&](std::size_t) { met += all.attend(); });
+    EXPECT_EQ(met, 3) << "the three chunks did not run side by side, loop " << loop;
+    EXPECT_EQ(pool.size(), 2u) << "helpers started again, loop " << loop;
+  }
+  std::vector<int> squares(1000);
+  parallel_for(squares.size(), Threads(4, pool), [&](std::size_t k) { squares[k] = int(k * k); });
+  for (std::size_t k = 0; k < squares.size(); ++k) ASSERT_EQ(squares[k], int(k * k));
+  EXPECT_EQ(pool.size(), 3u);
+}
+
+// A task that runs tasks on its own pool (the union beside the self-intersection tests, with a
+// parallel loop inside it) gets new threads when every one is busy, never waits for one.
+TEST(Threads, ATaskOfAPoolRunsTasksOnItWithoutWaiting) {
+  ThreadPool pool;
+  Meeting all(4);
+  std::atomic<int> met{0};
+  run_beside(
+      Threads(2, pool), [&] { parallel_for(2, Threads(2, pool), [&](std::size_t) { met += all.attend(); }); },
+      [&] { parallel_for(2, Threads(2, pool), [&](std::size_t) { met += all.attend(); }); });
+  EXPECT_EQ(met, 4);
+  EXPECT_EQ(pool.size(), 3u);
+}
+
+TEST(Threads, AnErrorInAPoolsLoopIsRethrownAndThePoolWorksOn) {
+  ThreadPool pool;
+  for (int loop = 0; loop < 3; ++loop) {
+    try {
+      parallel_for(64, Threads(3, pool), [&](std::size_t k) {
+        if (k == 20 || k == 40) throw std::runtime_error("chunk " + std::to_string(k));
+      });
+      ADD_FAILURE() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "chunk 20");
+    }
+    EXPECT_EQ(pool.size(), 2u);
   }
 }
 

@@ -1,0 +1,81 @@
+#include <cutcell/threads.hpp>
+
+namespace cutcell {
+
+// The helpers of one run() still working; the caller waits for none.
+struct ThreadPool::Batch {
+  std::size_t working = 0;
+  std::condition_variable done;
+};
+
+struct ThreadPool::Worker {
+  const std::function<void()>* task = nullptr;  // the caller's, alive until its batch is done
+  Batch* batch = nullptr;
+  std::condition_variable wake;
+  std::jthread thread;
+};
+
+ThreadPool::ThreadPool() = default;
+
+ThreadPool::~ThreadPool() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+    for (auto& w : workers_) w->wake.notify_one();
+  }
+  for (auto& w : workers_) w->thread.join();
+}
+
+std::size_t ThreadPool::size() const {
+  std::lock_guard lock(mutex_);
+  return workers_.size();
+}
+
+void ThreadPool::serve(Worker& w) {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    w.wake.wait(lock, [&] { return w.task != nullptr || stopping_; });
+    if (!w.task) return;  // stopping, and run() hands out no task then
+    const std::function<void()>& task = *w.task;
+    lock.unlock();
+    task();
+    lock.lock();
+    Batch& batch = *w.batch;
+    w.task = nullptr, w.batch = nullptr;
+    idle_.push_back(&w);
+    // Under the lock: the caller cannot see the count reach zero (and end the batch's life) before
+    // this notification is made.
+    if (--batch.working == 0) batch.done.notify_one();
+  }
+}
+
+void ThreadPool::run(std::size_t helpers, const std::function<void()>& helper, const std::function<void()>& main) {
+  Batch batch;
+  if (helpers > 0) {
+    std::lock_guard lock(mutex_);
+    for (std::size_t h = 0; h < helpers; ++h) {
+      if (idle_.empty()) {
+        workers_.push_back(std::make_unique<Worker>());
+        Worker& w = *workers_.back();
+        w.thread = std::jthread([this, &w] { serve(w); });
+        idle_.push_back(&w);
+      }
+      Worker& w = *idle_.back();
+      idle_.pop_back();
+      w.task = &helper, w.batch = &batch;
+      ++batch.working;
+      w.wake.notify_one();
+    }
+  }
+  main();
+  std::unique_lock lock(mutex_);
+  batch.done.wait(lock, [&] { return batch.working == 0; });
+}
+
+void Threads::run(std::size_t helpers, const std::function<void()>& helper, const std::function<void()>& main) const {
+  if (pool_) return pool_->run(helpers, helper, main);
+  ThreadPool own;
+  own.run(helpers, helper, main);
+}
+
+}  // namespace cutcell
