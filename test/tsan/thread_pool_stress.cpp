@@ -1,0 +1,49 @@
+// The thread pool and the loops on it under ThreadSanitizer (scripts/test-sanitized builds this
+// alone: the library's other code is single-threaded per chunk and checked by ASan there). Exits
+// non-zero when a loop's result or error is wrong; TSan fails the run on a data race.
+#include <cutcell/parallel.hpp>
+
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+using namespace cutcell;
+
+int main() {
+  ThreadPool pool;
+  std::vector<long> v(10000, 0);
+  int errors = 0;
+  for (int round = 0; round < 200; ++round) {
+    parallel_for(v.size(), Threads(3, pool), [&](std::size_t k) { v[k] += long(k); });
+    run_beside(
+        Threads(2, pool), [&] { parallel_for(100, Threads(2, pool), [&](std::size_t k) { v[k] += 1; }); },
+        [&] { parallel_for(100, Threads(2, pool), [&](std::size_t k) { v[k + 200] += 1; }); });
+    try {
+      parallel_for(64, Threads(2, pool), [](std::size_t k) {
+        if (k % 16 == 3) throw std::runtime_error(std::to_string(k));
+      });
+      ++errors;
+    } catch (const std::runtime_error& e) {
+      errors += std::string(e.what()) != "3";
+    }
+  }
+  parallel_for(v.size(), Threads(3), [&](std::size_t k) { v[k] -= 1; });  // a pool of the call's own
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const long want = 200 * long(k) + ((k < 100 || (k >= 200 && k < 300)) ? 200 : 0) - 1;
+    if (v[k] != want) {
+      std::fprintf(stderr, "thread_pool_stress: v[%zu] = %ld, want %ld\n", k, v[k], want);
+      return 1;
+    }
+  }
+  if (errors) {
+    std::fprintf(stderr, "thread_pool_stress: %d loops rethrew no error or the wrong one\n", errors);
+    return 1;
+  }
+  if (pool.size() != 3) {
+    std::fprintf(stderr, "thread_pool_stress: %zu threads in the pool, want 3\n", pool.size());
+    return 1;
+  }
+  std::puts("thread_pool_stress: passed");
+  return 0;
+}
