@@ -471,12 +471,8 @@ TEST(Validation, SingleFlippedFacetIsReoriented) {
 TEST(Validation, DuplicateFacetsAreNamed) {
   auto m = box({0, 0, 0}, {1, 1, 1});
   m.triangles.push_back(m.triangles[2]);
-  try {
-    mesh_one(make_body(m), cells_grid(1000));
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("duplicate facets 3 and 13"), std::string::npos) << e.what();
-  }
+  const std::string message = error_message([&] { mesh_one(make_body(m), cells_grid(1000)); });
+  EXPECT_NE(message.find("duplicate facets 3 and 13"), std::string::npos) << message;
 }
 
 // An edge of four facets at the centre of a cone's base (a fan of 48 facets: its edges are sorted
@@ -500,12 +496,7 @@ TEST(Validation, ANonManifoldEdgeIsNamedByItsFirstFacets) {
     }
     ASSERT_EQ(on_edge.size(), 4u);
     ASSERT_GT(2 * at_centre, 32u) << "the fan's edges take the stable_sort";
-    std::string message = "no error";
-    try {
-      geometry::check_topology(b, nullptr);
-    } catch (const Error& e) {
-      message = e.what();
-    }
+    const std::string message = error_message([&] { geometry::check_topology(b, nullptr); });
     const std::string want = "shared by 4 facets (facet " + std::to_string(on_edge[0]) + ", facet " + std::to_string(on_edge[1]) + ", ...)";
     EXPECT_NE(message.find("fin.stl: non-manifold edge"), std::string::npos) << message;
     EXPECT_NE(message.find(want), std::string::npos) << message << " -- want " << want;

@@ -49,12 +49,7 @@ std::string binary_stl(const TriangleMesh& m, const std::string& header = "solid
 }
 
 std::string error_of(const std::string& bytes) {
-  try {
-    io::parse_stl(bytes, "bad.stl", nullptr);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return error_message([&] { io::parse_stl(bytes, "bad.stl", nullptr); });
 }
 
 // Files are read side by side, the largest first, but bodies, warnings and the error come in the
