@@ -62,6 +62,16 @@ inline std::array<double, 6> face_fractions(const MeshResult& r, const std::map<
 inline void expect_consistent(const MeshResult& r, double vol_tol = 1e-12) {
   EXPECT_NEAR(r.fraction_volume, r.mesh_volume, vol_tol * std::abs(r.mesh_volume)) << "sum of fractions vs mesh volume";
   EXPECT_LT(r.max_closure, 1e-9) << "a cut cell does not close";
+  // A body face's cell is the record whose range holds it (the writers name it so): the ranges are
+  // the faces, in order.
+  for (const auto& bc : r.cells) {
+    std::uint64_t next = 0;
+    for (const auto& c : bc.cells) {
+      ASSERT_EQ(c.first_face, next) << "the face range of cell " << c.cell << " of body " << bc.body;
+      next += c.face_count;
+    }
+    ASSERT_EQ(next, bc.faces.size()) << "faces after the last record's, body " << bc.body;
+  }
   std::map<CellId, io::CellFractions> rec;
   for (const auto& f : io::merged_fractions(r)) rec[f.cell] = f;
   const auto& g = r.grid;

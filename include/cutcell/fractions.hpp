@@ -13,15 +13,17 @@
 
 namespace cutcell::mesh {
 
-// A triangle clipped by a cell box: convex, oriented like its triangle (outward).
+// A triangle clipped by a cell box: convex, oriented like its triangle (outward). 40 bytes: its
+// cell is the record whose face range holds it (CutCell::first_face, face_count), its facet
+// number the mesh's (TriangleMesh::facet[triangle]); stored, they made it 56 bytes, a sixth of
+// the clip stage's fresh memory.
 struct BodyFace {
-  CellId cell;
-  std::uint32_t triangle;     // index in the body's mesh
-  std::uint32_t facet;        // 1-based facet number in the source file
   std::uint64_t first_point;  // into BodyCells::points
-  std::uint32_t point_count;
   Vec3 vector_area;           // sum over the polygon of p x q / 2
+  std::uint32_t triangle;     // index in the body's mesh
+  std::uint32_t point_count;
 };
+static_assert(sizeof(BodyFace) == 40);
 
 // No member initialisers (trivial), so that BodyCells::cells is sized without a write: the
 // finishing threads write every field side by side. A value-initialising resize zeroed the records
@@ -49,7 +51,7 @@ static_assert(std::is_trivially_default_constructible_v<CutCell>);
 struct BodyCells {
   int body = 0;
   Buffer<CutCell> cells;       // sorted by cell id
-  Buffer<BodyFace> faces;      // grouped by cell, in cell order
+  Buffer<BodyFace> faces;      // grouped by cell, in cell order: the records' ranges, one after another
   // Face f's corners are points[f.first_point, f.first_point + f.point_count). Each clip chunk
   // has its own stretch, sized for the most its candidates can give: the rest of a stretch is
   // never written (and never read), so the array is larger than its used part.

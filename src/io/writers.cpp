@@ -232,6 +232,9 @@ void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merge
   write_appended(o, arrays);
 }
 
+// The 1-based facet number in its file of a body face of r.cells[b] (meshed from r.bodies[b]).
+std::uint32_t facet_of(const MeshResult& r, std::size_t b, const mesh::BodyFace& f) { return r.bodies[b].mesh.facet[f.triangle]; }
+
 // Body faces worth drawing: the zero-area slivers that degenerate positions produce are left out.
 bool drawable(const mesh::BodyFace& f) { return norm(f.vector_area) > 0; }
 
@@ -257,9 +260,11 @@ void write_surface_vtp(const MeshResult& r, std::ostream& o) {
                                if (drawable(f)) put(s, off += f.point_count);
                          }});
   cell_arrays.push_back({"        <DataArray type=\"Int64\" Name=\"cell\"", 8 * polys, [&](Sink& s) {
+                           // A face's cell is the record whose range holds it (the faces are those ranges in order).
                            for (const auto& bc : r.cells)
-                             for (const auto& f : bc.faces)
-                               if (drawable(f)) put(s, std::int64_t(f.cell));
+                             for (const auto& c : bc.cells)
+                               for (std::uint64_t k = c.first_face; k < c.first_face + c.face_count; ++k)
+                                 if (drawable(bc.faces[k])) put(s, std::int64_t(c.cell));
                          }});
   cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"body\"", 4 * polys, [&](Sink& s) {
                            for (const auto& bc : r.cells)
@@ -267,9 +272,9 @@ void write_surface_vtp(const MeshResult& r, std::ostream& o) {
                                if (drawable(f)) put(s, std::int32_t(bc.body));
                          }});
   cell_arrays.push_back({"        <DataArray type=\"Int32\" Name=\"facet\"", 4 * polys, [&](Sink& s) {
-                           for (const auto& bc : r.cells)
-                             for (const auto& f : bc.faces)
-                               if (drawable(f)) put(s, std::int32_t(f.facet));
+                           for (std::size_t b = 0; b < r.cells.size(); ++b)
+                             for (const auto& f : r.cells[b].faces)
+                               if (drawable(f)) put(s, std::int32_t(facet_of(r, b, f)));
                          }});
   std::vector<AppendedArray> all;
   for (auto* group : {&point_arrays, &cell_arrays, &poly_arrays})
@@ -323,7 +328,7 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
   for (std::size_t b = 0; b < r.cells.size(); ++b)
     for (const auto& f : r.cells[b].faces) {
       put(o, std::uint32_t(r.cells[b].body));
-      put(o, f.facet);
+      put(o, facet_of(r, b, f));
       put(o, first_point);
       first_point += f.point_count;
       put(o, f.point_count);

@@ -295,7 +295,7 @@ class CellBuilder {
       if (!clip_triangle_to_cell(grid_, t, idx, poly, scratch)) continue;
       rec.has_low = true;
       check_point_room(chunk, poly.vertices.size());
-      BodyFace face{id, tri, body_.mesh.facet[tri], chunk.next_point, std::uint32_t(poly.vertices.size()), {}};
+      BodyFace face{chunk.next_point, {}, tri, std::uint32_t(poly.vertices.size())};
       face.vector_area = sum_polygon(poly, low, &rec.green, &chunk.next_point);
       add_face(rec, chunk, face, dot(poly.vertices[0].p - low, face.vector_area), coplanar_axis(t, low) >= 0, face_scale);
     }
@@ -307,7 +307,7 @@ class CellBuilder {
       const Vec3 from_low = low_corner(grid_.cell_index(from.cell));
       const ClippedPolygon& p = handed.polygon;
       check_point_room(chunk, p.vertices.size());
-      BodyFace face{id, from.triangle, body_.mesh.facet[from.triangle], chunk.next_point, std::uint32_t(p.vertices.size()), {}};
+      BodyFace face{chunk.next_point, {}, from.triangle, std::uint32_t(p.vertices.size())};
       const Vec3 s = face.vector_area = sum_polygon(p, from_low, nullptr, &chunk.next_point);
       const double p_dot_s = dot(p.vertices[0].p - from_low, s) + grid_.spacing[handed.axis] * s[handed.axis];
       add_face(rec, chunk, face, p_dot_s, true, face_scale);

@@ -37,6 +37,17 @@ def run(*args, env=None):
     return p.returncode, p.stdout, p.stderr
 
 
+def read_stl_triangles(path):
+    """The corners of an STL's facets, in file order (ASCII or binary)."""
+    data = slurp(path, "rb")
+    if data.startswith(b"solid") and b"facet" in data[:400]:
+        corners = [tuple(float(x) for x in line.split()[1:4]) for line in data.decode().splitlines() if line.split()[:1] == ["vertex"]]
+    else:
+        n = struct.unpack("<I", data[80:84])[0]
+        corners = [struct.unpack("<3f", data[84 + 50 * i + 12 + 12 * k: 84 + 50 * i + 24 + 12 * k]) for i in range(n) for k in range(3)]
+    return [corners[3 * i: 3 * i + 3] for i in range(len(corners) // 3)]
+
+
 def read_vtk_appended(path):
     """Returns (xml root, {array name: bytes}) of a VTK XML file with one raw appended block."""
     data = slurp(path, "rb")
@@ -71,9 +82,15 @@ def read_ccm(path):
         first, count = struct.unpack_from("<QI", d, off + 72)
         recs.append((cell, body, flags, vf, af, first, count))
         off += 88
-    off += 48 * nfaces
+    faces = []
+    for f in range(nfaces):
+        body, facet, first, count = struct.unpack_from("<IIQI", d, off)
+        faces.append((body, facet, first, count))
+        off += 48
     assert off + 24 * npoints == len(d), (off, npoints, len(d))
-    return dict(version=version, bodies=bodies, origin=origin, spacing=spacing, dims=dims, types=types, records=recs)
+    points = [struct.unpack_from("<3d", d, off + 24 * i) for i in range(npoints)]
+    return dict(version=version, bodies=bodies, origin=origin, spacing=spacing, dims=dims, types=types, records=recs, faces=faces,
+                points=points)
 
 
 class Cli(unittest.TestCase):
@@ -135,11 +152,52 @@ class Cli(unittest.TestCase):
                 six_v += (a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) + a[2] * (b[0] * c[1] - b[1] * c[0]))
             start = end
         self.assertAlmostEqual(six_v / 6 / vol, 1.0, delta=1e-9)
+        # ... each polygon in the box of its cell and on the plane of its facet (numbered from 1 in
+        # the file), of body 1
+        cells = struct.unpack("<%dq" % (len(arr["cell"]) // 8), arr["cell"])
+        facets = struct.unpack("<%di" % (len(arr["facet"]) // 4), arr["facet"])
+        self.assertEqual(set(struct.unpack("<%di" % (len(arr["body"]) // 4), arr["body"])), {1})
+        self.assertEqual(len(cells), len(offsets))
+        self.assertEqual(len(facets), len(offsets))
+        triangles = read_stl_triangles(model)
+        nx, ny, _ = s["grid"]["dims"]
+        o = s["grid"]["origin"]
+        start = 0
+        for end, cell, facet in zip(offsets, cells, facets):
+            idx = (cell % nx, (cell // nx) % ny, cell // (nx * ny))
+            self.assertTrue(1 <= facet <= len(triangles), facet)
+            a, b, c = triangles[facet - 1]
+            n = [(b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1]), (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2]),
+                 (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])]
+            norm = sum(x * x for x in n) ** 0.5
+            for i in range(start, end):
+                p = pts[3 * i: 3 * i + 3]
+                for k in range(3):
+                    lo = o[k] + idx[k] * h[k]
+                    self.assertTrue(lo - 1e-9 * h[k] <= p[k] <= lo + h[k] + 1e-9 * h[k], ("point outside its cell", cell, p))
+                self.assertLess(abs(sum(n[k] * (p[k] - a[k]) for k in range(3))) / norm, 1e-9 * h[0], ("point off its facet", facet, p))
+            start = end
         # mesh.ccm: header, dense types and records agree with the summary
         ccm = read_ccm(os.path.join(out, "mesh.ccm"))
         self.assertEqual(list(ccm["dims"]), s["grid"]["dims"])
         cut_vf = sum(r[3] for r in ccm["records"] if ccm["types"][r[0]] == 1)
         self.assertAlmostEqual((cut_vf + s["counts"]["inner"]) * cellvol / vol, 1.0, delta=1e-12)
+        # ... its body faces on the planes of their facets, in the boxes of their records' cells
+        self.assertEqual(sum(r[6] for r in ccm["records"]), len(ccm["faces"]))
+        for cell, body, _, _, _, first, count in ccm["records"]:
+            idx = (cell % nx, (cell // nx) % ny, cell // (nx * ny))
+            for body_of_face, facet, first_point, point_count in ccm["faces"][first: first + count]:
+                self.assertEqual(body_of_face, body)
+                self.assertTrue(1 <= facet <= len(triangles), facet)
+                a, b, c = triangles[facet - 1]
+                n = [(b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1]), (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2]),
+                     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])]
+                norm = sum(x * x for x in n) ** 0.5
+                for p in ccm["points"][first_point: first_point + point_count]:
+                    for k in range(3):
+                        lo = o[k] + idx[k] * h[k]
+                        self.assertTrue(lo - 1e-9 * h[k] <= p[k] <= lo + h[k] + 1e-9 * h[k], ("ccm point outside its cell", cell, p))
+                    self.assertLess(abs(sum(n[k] * (p[k] - a[k]) for k in range(3))) / norm, 1e-9 * h[0], ("ccm point off its facet", facet, p))
 
     def assert_grid_vti_follows_the_records(self, out):
         """grid.vti's dense fractions against mesh.ccm: a cell with records has their sums; a cell
