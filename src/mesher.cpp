@@ -82,8 +82,7 @@ double classify_by_lines(const Grid& g, const mesh::Crossings& crossings, std::u
     for (std::int64_t j = 0; j < g.dims[1]; ++j) {
       const CellId row = g.cell_id(0, j, std::int64_t(k));
       for_each_inside_run(g, lc, j, std::int64_t(k), [&](std::int64_t begin, std::int64_t end) {
-        std::fill(r.type.begin() + row + begin, r.type.begin() + row + end, CellType::Inner);
-        std::fill(r.body.begin() + row + begin, r.body.begin() + row + end, body_id);
+        r.state.fill(std::size_t(row + begin), std::size_t(row + end), CellType::Inner, body_id);
       });
     }
   });
@@ -116,7 +115,7 @@ void check_memory(const Grid& g) {
   const double cells = double(g.cell_count());
   double lines = 0;
   for (int d = 0; d < 3; ++d) lines += double(g.line_count(d));
-  const double need = 3 * cells + 8 * lines;
+  const double need = 2 * cells + 8 * lines;  // CellStates, and the crossings of every line
   const double have = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
   if (have > 0 && need > 0.8 * have) {
     char msg[256];
@@ -226,7 +225,8 @@ std::vector<Body> read_bodies_on(const std::vector<std::string>& inputs, const R
       bodies.push_back(std::move(b));
     }
   }
-  if (bodies.size() > 65535) fail(ErrorKind::BadInput, "more than 65535 bodies");
+  if (bodies.size() > CellStates::kMaxBody)
+    fail(ErrorKind::BadInput, std::to_string(bodies.size()) + " bodies: at most " + std::to_string(CellStates::kMaxBody) + " (a cell's body id has 14 bits)");
   return bodies;
 }
 
@@ -449,6 +449,9 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   const GridRequest& request = settings.grid;
   StageClock clock(r, reporter);
   r.bodies = std::move(bodies);
+  for (const Body& b : r.bodies)
+    if (b.id < 1 || b.id > CellStates::kMaxBody)
+      fail(ErrorKind::Usage, b.source + ": body id " + std::to_string(b.id) + " outside 1-" + std::to_string(CellStates::kMaxBody));
   const bool union_follows = settings.union_bodies && r.bodies.size() > 1;
   if (union_follows) {
     validate_and_unite(r, clock, reporter, threads);
@@ -472,8 +475,7 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   check_memory(r.grid);
   check_disk(r.grid, settings.output_dir, settings.file_bytes_per_cell);
   const Grid& g = r.grid;
-  r.type = ZeroedArray<CellType>(std::size_t(g.cell_count()));  // all outer
-  r.body = ZeroedArray<std::uint16_t>(std::size_t(g.cell_count()));
+  r.state = CellStates(std::size_t(g.cell_count()));  // all outer
   const auto before = geometry::predicate_counts();
   CompensatedSum fraction_volume;
   for (const auto& b : r.bodies) {
@@ -510,26 +512,26 @@ MeshResult mesh_bodies(std::vector<Body> bodies, const MeshSettings& settings, c
   for (const auto& bc : r.cells) {
     r.candidates += bc.candidates.size();
     for (const auto& c : bc.cells) {
-      auto& t = r.type[c.cell];
+      const auto cell = std::size_t(c.cell);
+      const CellType t = r.state.type(cell);
       if (c.cut) {
         r.max_closure = std::max(r.max_closure, c.closure);
         r.body_faces += c.face_count;
-        if (t != CellType::Cut || c.vf > 0) r.body[c.cell] = std::uint16_t(bc.body);
-        t = CellType::Cut;
+        r.state.set(cell, CellType::Cut, t != CellType::Cut || c.vf > 0 ? std::uint16_t(bc.body) : r.state.body(cell));
       } else if (t != CellType::Cut) {
-        t = c.vf > 0.5 ? CellType::Inner : CellType::Outer;
-        r.body[c.cell] = t == CellType::Inner ? std::uint16_t(bc.body) : 0;
+        const CellType plain = c.vf > 0.5 ? CellType::Inner : CellType::Outer;
+        r.state.set(cell, plain, plain == CellType::Inner ? std::uint16_t(bc.body) : 0);
       }
     }
   }
-  // Counted side by side: one pass over a byte a cell (1 GB at 10^9 cells).
-  const auto rows = chunk_bounds(r.type.size(), std::size_t(1) << 22);
+  // Counted side by side: one pass over two bytes a cell (2 GB at 10^9 cells).
+  const auto rows = chunk_bounds(r.state.size(), std::size_t(1) << 22);
   std::vector<std::array<std::int64_t, 2>> counts(rows.size() - 1);
   parallel_for(counts.size(), threads, [&](std::size_t c) {
     std::int64_t cut = 0, inner = 0;  // locals: the chunks' counters share cache lines
     for (std::size_t i = rows[c]; i < rows[c + 1]; ++i) {
-      cut += r.type[i] == CellType::Cut;
-      inner += r.type[i] == CellType::Inner;
+      cut += r.state.type(i) == CellType::Cut;
+      inner += r.state.type(i) == CellType::Inner;
     }
     counts[c] = {cut, inner};
   });

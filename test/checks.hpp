@@ -53,7 +53,7 @@ inline std::array<double, 6> face_fractions(const MeshResult& r, const std::map<
     if (auto it = rec.find(n); it != rec.end())
       af[d] = it->second.af[d ^ 1];
     else
-      af[d] = r.type[c] == CellType::Inner && r.type[n] == CellType::Inner;
+      af[d] = r.state.type(std::size_t(c)) == CellType::Inner && r.state.type(std::size_t(n)) == CellType::Inner;
   }
   return af;
 }

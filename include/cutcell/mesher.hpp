@@ -9,6 +9,7 @@
 #include <cutcell/io.hpp>
 #include <cutcell/threads.hpp>
 
+#include <algorithm>
 #include <functional>
 #include <string>
 #include <vector>
@@ -42,8 +43,28 @@ struct Reporter {
   std::function<void(const std::string&)> progress;  // stage names, silenced by -q
 };
 
-// Outer is 0: MeshResult::type starts as zeros.
+// Outer is 0: a grid's cells start as zeros (outer, no body).
 enum class CellType : std::uint8_t { Outer = 0, Cut = 1, Inner = 2 };
+
+// The dense state of the grid, two bytes a cell: its type (bits 0-1) and its body id (bits 2-15),
+// so 16,383 bodies at most. Kept apart (a byte and two), they took 3 GB of a 10^9-cell run's 5.1.
+class CellStates {
+ public:
+  static constexpr std::uint16_t kMaxBody = (1u << 14) - 1;
+  CellStates() = default;
+  explicit CellStates(std::size_t cells) : bits_(cells) {}  // all outer, body 0
+  std::size_t size() const { return bits_.size(); }
+  CellType type(std::size_t c) const { return CellType(bits_[c] & 3u); }
+  std::uint16_t body(std::size_t c) const { return std::uint16_t(bits_[c] >> 2); }
+  void set(std::size_t c, CellType t, std::uint16_t body) { bits_[c] = packed(t, body); }
+  void fill(std::size_t begin, std::size_t end, CellType t, std::uint16_t body) {
+    std::fill(bits_.begin() + begin, bits_.begin() + end, packed(t, body));
+  }
+
+ private:
+  static std::uint16_t packed(CellType t, std::uint16_t body) { return std::uint16_t(body << 2 | std::uint16_t(t)); }
+  ZeroedArray<std::uint16_t> bits_;
+};
 
 struct StageTime {
   std::string stage;
@@ -56,8 +77,7 @@ struct MeshResult {
   std::vector<geometry::BodyCheck> checks;
   geometry::UnionReport unions;
   std::vector<mesh::BodyCells> cells;  // per body, cut-cell records sorted by cell
-  ZeroedArray<CellType> type;          // per cell (zero: outer)
-  ZeroedArray<std::uint16_t> body;     // per cell: body id (0 outside)
+  CellStates state;                    // per cell: type and body id (0 outside)
   std::int64_t cut = 0, inner = 0, outer = 0;
   std::uint64_t candidates = 0, body_faces = 0;
   double mesh_volume = 0;      // enclosed by the input surfaces

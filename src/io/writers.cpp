@@ -82,7 +82,7 @@ void write_cells_txt(const MeshResult& r, const std::vector<RecordRef>& refs, in
   Sink sink(o);
   TextLine line;
   for (const auto& ref : refs) {
-    if (r.type[ref.cell] != CellType::Cut || !ref.rec->cut) continue;
+    if (r.state.type(std::size_t(ref.cell)) != CellType::Cut || !ref.rec->cut) continue;
     const auto idx = g.cell_index(ref.cell);
     line.integer(idx[0]).put(' ').integer(idx[1]).put(' ').integer(idx[2]).put(' ').integer(r.cells[ref.body_index].body);
     for (double a : ref.rec->af) line.put(' ').fixed(a, precision);
@@ -147,7 +147,7 @@ class RowRecords {
 
 // Volume fractions of row (j, k), first cell c0: a record's value, else 1 inside and 0 outside.
 void volume_fractions_of_row(const MeshResult& r, RowRecords& records, std::uint64_t c0, std::vector<double>& row) {
-  for (std::size_t i = 0; i < row.size(); ++i) row[i] = r.type[c0 + i] == CellType::Inner ? 1.0 : 0.0;
+  for (std::size_t i = 0; i < row.size(); ++i) row[i] = r.state.type(c0 + i) == CellType::Inner ? 1.0 : 0.0;
   for (const auto& rec : records.of(c0, row.size())) row[rec.cell - c0] = rec.vf;
 }
 
@@ -165,7 +165,7 @@ void area_fractions_of_row(const MeshResult& r, NeighbourRows& rows, std::uint64
   const Grid& g = r.grid;
   const std::uint64_t nx = row.size(), plane = nx * std::uint64_t(g.dims[1]);
   const bool ym = j > 0, yp = j + 1 < g.dims[1], zm = k > 0, zp = k + 1 < g.dims[2];
-  auto inner = [&](std::uint64_t c) { return r.type[c] == CellType::Inner; };
+  auto inner = [&](std::uint64_t c) { return r.state.type(c) == CellType::Inner; };
   // A cell outside has every voxel face closed, whatever its neighbours: no need to look at them.
   const bool outside_closed = mesh::voxel_face_fraction(false, true) == 0 && mesh::voxel_face_fraction(false, false) == 0;
   for (std::uint64_t i = 0; i < nx; ++i) {
@@ -192,15 +192,34 @@ void area_fractions_of_row(const MeshResult& r, NeighbourRows& rows, std::uint64
   for (const auto& rec : own) row[rec.cell - c0] = rec.af;  // last: a record keeps its own values
 }
 
+// The dense arrays of the files, a byte of type and two of body id a cell, from the packed
+// states a block at a time.
+template <class T, class Field>
+void put_unpacked(Sink& s, const CellStates& state, Field field) {
+  constexpr std::size_t kBlock = 1 << 15;
+  std::array<T, kBlock> block;
+  for (std::size_t b = 0; b < state.size(); b += kBlock) {
+    const std::size_t n = std::min(kBlock, state.size() - b);
+    for (std::size_t i = 0; i < n; ++i) block[i] = T(field(b + i));
+    s.bytes(block.data(), n * sizeof(T));
+  }
+}
+void put_types(Sink& s, const CellStates& state) {
+  put_unpacked<std::uint8_t>(s, state, [&](std::size_t c) { return state.type(c); });
+}
+void put_bodies(Sink& s, const CellStates& state) {
+  put_unpacked<std::uint16_t>(s, state, [&](std::size_t c) { return state.body(c); });
+}
+
 void write_grid_vti(const MeshResult& r, const std::vector<CellFractions>& merged, std::ostream& o) {
   const Grid& g = r.grid;
   const std::uint64_t n = g.cell_count();
   std::vector<AppendedArray> arrays;
   arrays.push_back({"        <DataArray type=\"UInt8\" Name=\"type\" NumberOfComponents=\"1\"", n, [&](Sink& s) {
-                      s.bytes(r.type.data(), n);
+                      put_types(s, r.state);
                     }});
   arrays.push_back({"        <DataArray type=\"UInt16\" Name=\"body\" NumberOfComponents=\"1\"", 2 * n, [&](Sink& s) {
-                      s.bytes(r.body.data(), 2 * n);
+                      put_bodies(s, r.state);
                     }});
   arrays.push_back({"        <DataArray type=\"Float64\" Name=\"volume_fraction\" NumberOfComponents=\"1\"", 8 * n, [&](Sink& s) {
                       RowRecords records(merged);
@@ -311,8 +330,8 @@ void write_ccm(const MeshResult& r, const std::vector<RecordRef>& refs, std::ost
   put(o, std::uint64_t(refs.size()));
   put(o, faces);
   put(o, points);
-  o.bytes(r.type.data(), r.type.size());
-  o.bytes(r.body.data(), 2 * r.body.size());
+  put_types(o, r.state);
+  put_bodies(o, r.state);
   for (const auto& ref : refs) {
     const auto& c = *ref.rec;
     put(o, std::int64_t(c.cell));

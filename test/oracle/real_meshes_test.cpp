@@ -46,7 +46,7 @@ TEST_P(RealMeshes, MatchTheExactOracle) {
   auto merged = io::merged_fractions(r);
   std::vector<io::CellFractions> cut;
   for (const auto& f : merged)
-    if (r.type[f.cell] == CellType::Cut) cut.push_back(f);
+    if (r.state.type(std::size_t(f.cell)) == CellType::Cut) cut.push_back(f);
   ASSERT_FALSE(cut.empty());
   std::shuffle(cut.begin(), cut.end(), rng);
   double worst = 0;
@@ -65,11 +65,11 @@ TEST_P(RealMeshes, MatchTheExactOracle) {
   int checked = 0;
   for (int s = 0; s < 20000 && checked < 1500; ++s) {
     const CellId c = pick(rng);
-    if (r.type[c] == CellType::Cut) continue;
+    if (r.state.type(std::size_t(c)) == CellType::Cut) continue;
     const auto idx = r.grid.cell_index(c);
     Vec3 centre;
     for (int a = 0; a < 3; ++a) centre[a] = r.grid.origin[a] + (double(idx[a]) + 0.5) * r.grid.spacing[a];
-    EXPECT_EQ(r.type[c] == CellType::Inner, oracle.inside(centre)) << "cell " << c;
+    EXPECT_EQ(r.state.type(std::size_t(c)) == CellType::Inner, oracle.inside(centre)) << "cell " << c;
     ++checked;
   }
 }
@@ -91,7 +91,7 @@ TEST(RealMeshes, ComparisonCatchesAValueOffBy1e9) {
   const auto r = mesh_bodies(std::move(bodies), cells_grid(20000), silent());
   const ExactOracle oracle(r.bodies.front().mesh);
   for (const auto& f : io::merged_fractions(r)) {
-    if (r.type[f.cell] != CellType::Cut || f.vf < 0.1) continue;
+    if (r.state.type(std::size_t(f.cell)) != CellType::Cut || f.vf < 0.1) continue;
     const auto want = oracle.cell(r.grid, f.cell);
     EXPECT_NEAR(f.vf, want.vf, 1e-9);
     EXPECT_NONFATAL_FAILURE(EXPECT_NEAR(f.vf + 2e-9, want.vf, 1e-9), "");

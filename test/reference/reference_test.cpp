@@ -114,7 +114,7 @@ TEST(Reference, HalfSpaceCutOfACellMatchesThePlaneCubeVolume) {
   const Vec3 centre{0.1, 0.2, 0.3};
   int checked = 0;
   for (const auto& f : io::merged_fractions(r)) {
-    if (r.type[f.cell] != CellType::Cut) continue;
+    if (r.state.type(std::size_t(f.cell)) != CellType::Cut) continue;
     const auto idx = r.grid.cell_index(f.cell);
     const Vec3 corner{r.grid.plane[0][idx[0]], r.grid.plane[1][idx[1]], r.grid.plane[2][idx[2]]};
     // Which faces' planes pass through this cell?

@@ -35,7 +35,7 @@ void expect_box_fractions(const MeshResult& r, const Vec3& lo, const Vec3& hi) {
       ov[a] = overlap(g.plane[a][idx[a]], g.plane[a][idx[a] + 1], lo[a], hi[a]) / g.spacing[a];
     const double vf = ov[0] * ov[1] * ov[2];
     auto it = rec.find(c);
-    const double got_vf = it != rec.end() ? it->second.vf : (r.type[c] == CellType::Inner ? 1.0 : 0.0);
+    const double got_vf = it != rec.end() ? it->second.vf : (r.state.type(std::size_t(c)) == CellType::Inner ? 1.0 : 0.0);
     if (std::abs(got_vf - vf) > 1e-12) {
       ++failures;
       ADD_FAILURE() << "cell " << idx[0] << "," << idx[1] << "," << idx[2] << " vf " << got_vf << " expected " << vf;
@@ -129,7 +129,7 @@ TEST(Cone, TipInsideACellWithoutTouchingItsFaces) {
   const auto m = cone({2.5, 2.5, 0.5}, 1.6, 3.0, 12);  // tip at z = 3.5
   const auto r = mesh_one(make_body(m), dx_grid(1.0, {0, 0, -0.0}, {6, 6, 6}));
   const CellId tip = r.grid.cell_id(2, 2, 3);
-  EXPECT_EQ(r.type[tip], CellType::Cut);
+  EXPECT_EQ(r.state.type(std::size_t(tip)), CellType::Cut);
   expect_consistent(r);
 }
 
@@ -700,6 +700,28 @@ TEST(Validation, AUnionsBodyGetsNoAdviceToRepairAModel) {
     EXPECT_EQ(hole.find("close it") == std::string::npos, is_union) << hole;
     EXPECT_EQ(cross.find("repair the model") == std::string::npos, is_union) << cross;
   }
+}
+
+// Two bytes a cell hold a type and a body id up to kMaxBody; a body id beyond it is refused, not
+// folded into the type bits.
+TEST(CellStates, KeepTypeAndBodyApartUpToTheLargestBodyId) {
+  CellStates s(5);
+  for (std::size_t c = 0; c < s.size(); ++c) EXPECT_TRUE(s.type(c) == CellType::Outer && s.body(c) == 0) << c;
+  s.set(0, CellType::Cut, CellStates::kMaxBody);
+  s.set(1, CellType::Inner, 1);
+  s.fill(2, 4, CellType::Inner, CellStates::kMaxBody - 1);
+  EXPECT_TRUE(s.type(0) == CellType::Cut && s.body(0) == CellStates::kMaxBody);
+  EXPECT_TRUE(s.type(1) == CellType::Inner && s.body(1) == 1);
+  for (std::size_t c : {2u, 3u}) EXPECT_TRUE(s.type(c) == CellType::Inner && s.body(c) == CellStates::kMaxBody - 1) << c;
+  EXPECT_TRUE(s.type(4) == CellType::Outer && s.body(4) == 0);
+  Body far = make_body(box({0, 0, 0}, {1, 1, 1}), CellStates::kMaxBody + 1, "far.stl");
+  const std::string message = error_message([&] { mesh_one(far, cells_grid(1000)); });
+  EXPECT_NE(message.find("far.stl: body id 16384 outside 1-16383"), std::string::npos) << message;
+  far.id = CellStates::kMaxBody;
+  const auto r = mesh_one(far, cells_grid(1000));
+  EXPECT_GT(r.inner, 0);
+  for (std::size_t c = 0; c < r.state.size(); ++c)
+    if (r.state.type(c) != CellType::Outer) ASSERT_EQ(r.state.body(c), CellStates::kMaxBody) << c;
 }
 
 TEST(Validation, NestedShellsWithSameOrientationAreAnError) {
