@@ -58,12 +58,21 @@ class IdTable {
   static constexpr std::uint32_t kNone = 0xffffffffu;
 
  private:
+  // The words mixed in one after another, then a full avalanche (MurmurHash3's finaliser): the
+  // slot is the hash's low bits, and without it those depended on few bits of the last word (an
+  // STL's float corners, as doubles, have 29 low bits zero): 2.9 probes an insert for the
+  // pulley's corners at a fifth full, 1.1 with it, the weld 8.5 -> 1.1 ms.
   std::size_t slot_of(const Key& k) const {
     std::uint64_t h = 0x9e3779b97f4a7c15ull;
     for (const std::uint64_t b : Words{}(k)) {
       h = (h ^ b) * 0xbf58476d1ce4e5b9ull;
       h ^= h >> 31;
     }
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdull;
+    h ^= h >> 33;
+    h *= 0xc4ceb9fe1a85ec53ull;
+    h ^= h >> 33;
     return std::size_t(h) & mask_;
   }
 
