@@ -69,13 +69,24 @@ class Welder {
  public:
   Welder(std::string source, std::size_t facets_expected);
   void add_facet(const Vec3& a, const Vec3& b, const Vec3& c);
+  // For readers whose facets index a list of points (OFF, OBJ, PLY), instead of add_facet: each
+  // listed point is entered once (a corner by position was a hash probe each: a quarter of reading
+  // fandisk_large), and add_facet_of(i, j, k) takes indices into the list. The vertices come in
+  // the order of their first use by a facet, as with add_facet, so the mesh is the same.
+  void list_points(const std::vector<Vec3>& points);
+  void add_facet_of(std::uint64_t i, std::uint64_t j, std::uint64_t k);
   TriangleMesh finish(const WarningSink& warn) &&;
 
  private:
+  void add_triangle(const Tri& t);
+
   std::string source_;
   PositionTable index_;
   TriangleMesh mesh_;
   std::size_t facets_ = 0, dropped_ = 0, first_dropped_ = 0;
+  std::vector<std::uint32_t> listed_;  // per listed point: its id in index_
+  std::vector<std::uint32_t> vertex_;  // per id in index_: its vertex, or none yet (listed points)
+  bool indexed_ = false;               // list_points() was called
 };
 
 // A binary STL welded block by block as it is read, without the file or its corners in memory

@@ -53,6 +53,7 @@ class IdTable {
   }
 
   std::uint32_t size() const { return std::uint32_t(keys_.size()); }
+  const Key& key(std::uint32_t id) const { return keys_[id]; }
   // The keys by id, as first entered, handed over (the table is spent).
   std::vector<Key> release() && { return std::move(keys_); }
   static constexpr std::uint32_t kNone = 0xffffffffu;

@@ -35,8 +35,8 @@ std::string where(const std::string& source, std::size_t line) {
   return line ? source + ":" + std::to_string(line) : source;
 }
 
-// Calls triangle(a, b, c) for each polygon fanned from its first corner, polygon after polygon:
-// the facets, numbered in that order.
+// Calls triangle(i, j, k), indices into in.points (checked), for each polygon fanned from its
+// first corner, polygon after polygon: the facets, numbered in that order.
 template <class Triangle>
 void fan(const PolygonSoup& in, const std::string& source, Triangle&& triangle) {
   if (in.polygons() == 0) fail(ErrorKind::BadInput, source + ": no faces (a point cloud is not a solid)");
@@ -46,7 +46,7 @@ void fan(const PolygonSoup& in, const std::string& source, Triangle&& triangle) 
       if (in.corners[c] >= in.points.size())
         fail(ErrorKind::BadInput, where(source, in.line[p]) + ": face " + std::to_string(p + 1) + " refers to vertex " +
                                       std::to_string(in.corners[c] + 1) + " of " + std::to_string(in.points.size()));
-    for (auto c = b + 1; c + 1 < e; ++c) triangle(in.points[in.corners[b]], in.points[in.corners[c]], in.points[in.corners[c + 1]]);
+    for (auto c = b + 1; c + 1 < e; ++c) triangle(in.corners[b], in.corners[c], in.corners[c + 1]);
   }
 }
 
@@ -412,14 +412,16 @@ TriangleSoup parse_polygon_file(const std::string& bytes, const std::string& sou
   TriangleSoup soup;
   soup.source = source;
   soup.corners.reserve(3 * fanned_triangles(polygons));
-  fan(polygons, source, [&](const Vec3& a, const Vec3& b, const Vec3& c) { soup.corners.insert(soup.corners.end(), {a, b, c}); });
+  const auto& p = polygons.points;
+  fan(polygons, source, [&](std::uint64_t a, std::uint64_t b, std::uint64_t c) { soup.corners.insert(soup.corners.end(), {p[a], p[b], p[c]}); });
   return soup;
 }
 
 TriangleMesh parse_polygon_mesh(const std::string& bytes, const std::string& source, PolygonFormat format, const WarningSink& warn) {
   const PolygonSoup polygons = parse_polygons(bytes, source, format, warn);
   Welder welder(source, fanned_triangles(polygons));
-  fan(polygons, source, [&](const Vec3& a, const Vec3& b, const Vec3& c) { welder.add_facet(a, b, c); });
+  welder.list_points(polygons.points);
+  fan(polygons, source, [&](std::uint64_t a, std::uint64_t b, std::uint64_t c) { welder.add_facet_of(a, b, c); });
   return std::move(welder).finish(warn);
 }
 

@@ -8,13 +8,36 @@ Welder::Welder(std::string source, std::size_t facets_expected) : source_(std::m
   mesh_.facet.reserve(facets_expected);
 }
 
+namespace {
+Vec3 welded_position(Vec3 v) {
+  for (double& x : v) x += 0.0;  // -0.0 welds with 0.0, and is stored as 0.0
+  return v;
+}
+}  // namespace
+
 void Welder::add_facet(const Vec3& a, const Vec3& b, const Vec3& c) {
-  ++facets_;
-  const auto vertex_of = [&](Vec3 v) {
-    for (double& x : v) x += 0.0;  // -0.0 welds with 0.0, and is stored as 0.0
-    return index_.insert(v);
+  add_triangle({index_.insert(welded_position(a)), index_.insert(welded_position(b)), index_.insert(welded_position(c))});
+}
+
+void Welder::list_points(const std::vector<Vec3>& points) {
+  indexed_ = true;
+  listed_.resize(points.size());
+  for (std::size_t p = 0; p < points.size(); ++p) listed_[p] = index_.insert(welded_position(points[p]));
+  vertex_.assign(index_.size(), PositionTable::kNone);
+  mesh_.vertices.reserve(index_.size());
+}
+
+void Welder::add_facet_of(std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+  const auto vertex_of = [&](std::uint64_t p) {
+    std::uint32_t& v = vertex_[listed_[p]];
+    if (v == PositionTable::kNone) v = std::uint32_t(mesh_.vertices.size()), mesh_.vertices.push_back(index_.key(listed_[p]));
+    return v;
   };
-  const Tri t{vertex_of(a), vertex_of(b), vertex_of(c)};
+  add_triangle({vertex_of(i), vertex_of(j), vertex_of(k)});
+}
+
+void Welder::add_triangle(const Tri& t) {
+  ++facets_;
   if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
     if (dropped_++ == 0) first_dropped_ = facets_;
     return;
@@ -24,7 +47,8 @@ void Welder::add_facet(const Vec3& a, const Vec3& b, const Vec3& c) {
 }
 
 TriangleMesh Welder::finish(const WarningSink& warn) && {
-  mesh_.vertices = std::move(index_).release();  // the vertices, not a copy of them
+  // The vertices, not a copy of them (with listed points, mesh_ has them in the order of use)
+  if (!indexed_) mesh_.vertices = std::move(index_).release();
   if (dropped_ && warn)
     warn(source_ + ": dropped " + std::to_string(dropped_) + " facet(s) with coincident corners (first: facet " + std::to_string(first_dropped_) + ")");
   return std::move(mesh_);
