@@ -49,7 +49,10 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const Tr
 // number of slabs or threads.
 class SelfIntersectionTest {
  public:
-  SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slabs);
+  // `first_share`: the part of the triangles in the first slab (0: an equal part), for a first
+  // thread that starts before the others.
+  SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slabs,
+                       double first_share = 0);
   ~SelfIntersectionTest();
   SelfIntersectionTest(const SelfIntersectionTest&) = delete;
   SelfIntersectionTest& operator=(const SelfIntersectionTest&) = delete;

@@ -314,7 +314,7 @@ struct Slabs {
   std::size_t of(double x) const { return std::size_t(std::upper_bound(start.begin(), start.end(), x) - start.begin()); }
 };
 
-Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n) {
+Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n, double first_share) {
   Slabs s;
   if (n <= 1) return s;  // one slab: no bounds to find
   double lo[3], hi[3];
@@ -330,7 +330,8 @@ Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n) {
   // of the pulley's set-up, on the path of every validation).
   auto from = ends.begin();
   for (std::size_t k = 1; k < n; ++k) {
-    const auto at = ends.begin() + std::ptrdiff_t(k * ends.size() / n);
+    const double q = first_share + double(k - 1) * (1 - first_share) / double(n - 1);  // of the boxes below bound k
+    const auto at = ends.begin() + std::ptrdiff_t(std::min(ends.size() - 1, std::size_t(q * double(ends.size()))));
     std::nth_element(from, at, ends.end());
     from = at;
     if (const double x = *at; s.start.empty() || x > s.start.back()) s.start.push_back(x);
@@ -415,7 +416,7 @@ SpatialOrder in_spatial_order(const TriangleMesh& m) {
 }
 
 struct SelfIntersectionTest::State {
-  State(const TriangleMesh& input, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slab_count)
+  State(const TriangleMesh& input, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slab_count, double first_share)
       : order(in_spatial_order(input)), mesh(order.mesh.triangles.empty() ? input : order.mesh), test(mesh), changed(changed != nullptr),
         max_pairs(max_pairs) {
     std::vector<Box> all;
@@ -431,7 +432,7 @@ struct SelfIntersectionTest::State {
       query = std::move(all);
     }
     if (query.empty()) slab_count = 0;
-    else slabs = slabs_for(query, slab_count);
+    else slabs = slabs_for(query, slab_count, first_share > 0 ? first_share : 1.0 / double(slab_count));
     found.resize(slab_count == 0 ? 0 : slabs.count());
     errors.resize(found.size());
   }
@@ -473,8 +474,10 @@ struct SelfIntersectionTest::State {
 };
 
 SelfIntersectionTest::SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs,
-                                           std::size_t slabs)
-    : state_(max_pairs == 0 || mesh.triangles.empty() ? nullptr : std::make_unique<State>(mesh, changed, max_pairs, std::max<std::size_t>(slabs, 1))) {}
+                                           std::size_t slabs, double first_share)
+    : state_(max_pairs == 0 || mesh.triangles.empty()
+                 ? nullptr
+                 : std::make_unique<State>(mesh, changed, max_pairs, std::max<std::size_t>(slabs, 1), first_share)) {}
 
 SelfIntersectionTest::~SelfIntersectionTest() = default;
 

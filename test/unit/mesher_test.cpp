@@ -525,11 +525,12 @@ TEST(Validation, SlabsClaimedByAnyThreadsFindTheSamePairs) {
     const auto want = geometry::self_intersections(m, c, 10000, 1);
     ASSERT_GT(want.size(), 20u);
     for (const std::size_t slabs : {1u, 2u, 3u, 7u})
-      for (const int threads : {1, 2, 3}) {
-        geometry::SelfIntersectionTest test(m, c, 10000, slabs);
-        parallel_for(std::size_t(threads), threads, [&](std::size_t) { test.work(); });
-        EXPECT_EQ(test.pairs(), want) << slabs << " slabs, " << threads << " threads";
-      }
+      for (const int threads : {1, 2, 3})
+        for (const double first_share : {0.0, 0.05, 0.6, 0.99}) {  // 0: equal slabs
+          geometry::SelfIntersectionTest test(m, c, 10000, slabs, first_share);
+          parallel_for(std::size_t(threads), threads, [&](std::size_t) { test.work(); });
+          EXPECT_EQ(test.pairs(), want) << slabs << " slabs, " << threads << " threads, first slab " << first_share;
+        }
     geometry::SelfIntersectionTest first(m, c, 1, 3);
     first.work();
     EXPECT_EQ(first.pairs(), std::vector(want.begin(), want.begin() + 1));
