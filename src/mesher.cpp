@@ -250,12 +250,14 @@ void report_in_order(const std::vector<Outcome>& topology, const WarningSink& wa
 // otherwise (it dropped facets or vertices). Reported as validate_bodies does: the check's
 // warnings and error first.
 // `union_inputs`: the body is a union's, tested near what it changed (see changed_triangles).
-// The first slab is claimed by the thread that set the test up, which starts on it while the other
-// still checks the topology (3 ms against 6-17 on the models measured), so it is given more of the
-// triangles. A/B against equal slabs (11 rounds, 129,500 cells, 2 threads): validation -5.2 ms
-// turbine (10 of 11), -4.4 ms pulley (6 of 11), -1.3 ms fandisk (7 of 11), -1.1 ms the casting
-// set's union (6 of 9); 0.68 was better still for turbine and fandisk but worse for the pulley (0 of 9).
-constexpr double kFirstSlabShare = 0.6;
+// On two threads the first slab is claimed by the thread that set the test up, which starts on it
+// while the other still checks the topology (3 ms against 6-17 on the models measured), so it is
+// given more of the triangles. A/B against equal slabs (11 rounds, 129,500 cells, 2 threads):
+// validation -5.2 ms turbine (10 of 11), -4.4 ms pulley (6 of 11), -1.3 ms fandisk (7 of 11), -1.1
+// ms the casting set's union (6 of 9); 0.68 was better still for turbine and fandisk but worse for
+// the pulley (0 of 9). With more threads several start early, on slabs of their own: equal slabs
+// (not measured here, a 2-core machine).
+double first_slab_share(const Threads& threads) { return threads.count() == 2 ? 0.6 : 0.0; }
 
 geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles* union_inputs, const WarningSink& warn, Threads threads) {
   // On one thread run_beside() runs the check first, which would wait for the set-up for ever.
@@ -287,7 +289,7 @@ geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles
       [&] {
         try {
           if (union_inputs) changed = geometry::changed_triangles(copy, *union_inputs);
-          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads.count()), kFirstSlabShare);
+          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads.count()), first_slab_share(threads));
         } catch (...) {
           set_up_error = std::current_exception();
         }

@@ -1,5 +1,8 @@
 #include <cutcell/threads.hpp>
 
+#include <condition_variable>
+#include <thread>
+
 namespace cutcell {
 
 // The helpers of one run() still working; the caller waits for none.

@@ -15,8 +15,7 @@ namespace cutcell::mesh {
 
 // A triangle clipped by a cell box: convex, oriented like its triangle (outward). 40 bytes: its
 // cell is the record whose face range holds it (CutCell::first_face, face_count), its facet
-// number the mesh's (TriangleMesh::facet[triangle]); stored, they made it 56 bytes, a sixth of
-// the clip stage's fresh memory.
+// number the mesh's (TriangleMesh::facet[triangle]); stored as well, they made it 56.
 struct BodyFace {
   std::uint64_t first_point;  // into BodyCells::points
   Vec3 vector_area;           // sum over the polygon of p x q / 2

@@ -62,7 +62,7 @@ class IdTable {
   // The words mixed in one after another, then a full avalanche (MurmurHash3's finaliser): the
   // slot is the hash's low bits, and without it those depended on few bits of the last word (an
   // STL's float corners, as doubles, have 29 low bits zero): 2.9 probes an insert for the
-  // pulley's corners at a fifth full, 1.1 with it, the weld 8.5 -> 1.1 ms.
+  // pulley's corners at a fifth full, 1.1 with it (their 150,000 inserts 2.2 -> 1.4 ms).
   std::size_t slot_of(const Key& k) const {
     std::uint64_t h = 0x9e3779b97f4a7c15ull;
     for (const std::uint64_t b : Words{}(k)) {

@@ -3,12 +3,10 @@
 // whole command (read, mesh, write; or every step of `cutcell asm`), so that the 17-21 fork-joins
 // of a run reuse threads whose stacks and malloc caches are already in memory instead of starting
 // new ones (first touches of memory are most of a small run's cost on this machine).
-#include <condition_variable>
 #include <cstddef>
 #include <functional>
 #include <memory>
 #include <mutex>
-#include <thread>
 #include <vector>
 
 namespace cutcell {
