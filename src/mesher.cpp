@@ -226,7 +226,9 @@ std::vector<Body> read_bodies_on(const std::vector<std::string>& inputs, const R
     }
   }
   if (bodies.size() > CellStates::kMaxBody)
-    fail(ErrorKind::BadInput, std::to_string(bodies.size()) + " bodies: at most " + std::to_string(CellStates::kMaxBody) + " (a cell's body id has 14 bits)");
+    fail(ErrorKind::BadInput, bodies[CellStates::kMaxBody].source + ": body " + std::to_string(CellStates::kMaxBody + 1) + " of " +
+                                  std::to_string(bodies.size()) + ": at most " + std::to_string(CellStates::kMaxBody) +
+                                  " bodies (a cell's body id has 14 bits); merge solids or files");
   return bodies;
 }
 

@@ -85,6 +85,31 @@ TEST(ReadBodies, FilesInTheirOrderForAnyThreads) {
   std::filesystem::remove_all(dir);
 }
 
+// One body a solid block: the first body past the largest id is named, with its file.
+TEST(ReadBodies, TooManyBodiesNameTheFirstOnePastTheLimit) {
+  const auto dir = std::filesystem::temp_directory_path() / ("cutcell_many_bodies_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "many.stl").string();
+  for (const std::uint32_t solids : {std::uint32_t(CellStates::kMaxBody), std::uint32_t(CellStates::kMaxBody) + 2}) {
+    {
+      std::ofstream out(path);
+      for (std::uint32_t k = 1; k <= solids; ++k)
+        out << "solid s" << k << "\nfacet normal 0 0 1\nouter loop\nvertex " << k << " 0 0\nvertex " << k + 1 << " 0 0\nvertex " << k
+            << " 1 0\nendloop\nendfacet\nendsolid s" << k << "\n";
+    }
+    const std::string message = error_message([&] {
+      const auto bodies = read_bodies({path}, silent(), 1);
+      EXPECT_EQ(bodies.size(), solids);
+      EXPECT_EQ(bodies.back().id, int(solids));
+    });
+    if (solids == CellStates::kMaxBody)
+      EXPECT_EQ(message, "no error");
+    else
+      EXPECT_EQ(message, path + " (solid 's16384'): body 16384 of 16385: at most 16383 bodies (a cell's body id has 14 bits); merge solids or files");
+  }
+  std::filesystem::remove_all(dir);
+}
+
 // read_file takes the file's size as a hint only: a pipe (size 0) longer than its first buffer is
 // read to its end, byte for byte, and so is a regular file.
 TEST(ReadFile, PipesAndFilesAreReadWhole) {
