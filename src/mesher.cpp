@@ -243,24 +243,13 @@ void report_in_order(const std::vector<Outcome>& topology, const WarningSink& wa
 }
 
 // One body's topology check and self-intersection test on two or more threads. The check is
-// serial and may change the mesh, so the test is set up on a copy beside it and its slabs (one a
-// thread: on the models measured the check ends before the set-up, and a third slab on two
-// threads made validation 5 ms slower for the pulley, 48 against 43 ms, and the turbine, 26
-// against 20, in 14 of 15 rounds each) are claimed by each thread as it becomes free; the pairs
-// stand if the check left the numbering of triangles and vertices as it was (it only turned
-// triangles round, which changes no intersection), and the test runs again on the checked mesh
-// otherwise (it dropped facets or vertices). Reported as validate_bodies does: the check's
-// warnings and error first.
+// serial and may change the mesh, so the test is set up on a copy beside it, and its parts are
+// claimed by each thread as it becomes free (the set-up's thread first: the check takes 6-17 ms
+// against the set-up's 3-5 on the models measured); the pairs stand if the check left the
+// numbering of triangles and vertices as it was (it only turned triangles round, which changes no
+// intersection), and the test runs again on the checked mesh otherwise (it dropped facets or
+// vertices). Reported as validate_bodies does: the check's warnings and error first.
 // `union_inputs`: the body is a union's, tested near what it changed (see changed_triangles).
-// On two threads the first slab is claimed by the thread that set the test up, which starts on it
-// while the other still checks the topology (3 ms against 6-17 on the models measured), so it is
-// given more of the triangles. A/B against equal slabs (11 rounds, 129,500 cells, 2 threads):
-// validation -5.2 ms turbine (10 of 11), -4.4 ms pulley (6 of 11), -1.3 ms fandisk (7 of 11), -1.1
-// ms the casting set's union (6 of 9); 0.68 was better still for turbine and fandisk but worse for
-// the pulley (0 of 9). With more threads several start early, on slabs of their own: equal slabs
-// (not measured here, a 2-core machine).
-double first_slab_share(const Threads& threads) { return threads.count() == 2 ? 0.6 : 0.0; }
-
 geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles* union_inputs, const WarningSink& warn, Threads threads) {
   // On one thread run_beside() runs the check first, which would wait for the set-up for ever.
   if (threads.count() < 2) throw std::logic_error("check_body_beside: needs two threads");
@@ -291,7 +280,7 @@ geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles
       [&] {
         try {
           if (union_inputs) changed = geometry::changed_triangles(copy, *union_inputs);
-          test.emplace(copy, union_inputs ? &changed : nullptr, 1, std::size_t(threads.count()), first_slab_share(threads));
+          test.emplace(copy, union_inputs ? &changed : nullptr, 1, geometry::kSelfIntersectionPartsPerThread * std::size_t(threads.count()));
         } catch (...) {
           set_up_error = std::current_exception();
         }

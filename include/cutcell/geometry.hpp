@@ -42,25 +42,24 @@ BodyCheck check_topology(Body& body, const WarningSink& warn);
 // collinear triangles (check_topology makes it so).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed,
                                                                         std::size_t max_pairs, Threads threads = {});
-// The same test set up once and then run slab by slab (slabs across the model, see
-// intersections.cpp) by any threads that call work(), each claiming the slabs left: a thread can
-// join when it becomes free (the topology check of the same body, say, runs on a copy beside the
-// set-up). The mesh must outlive the test; the pairs are those of self_intersections() for any
-// number of slabs or threads.
+// The same test set up once and then run part by part (parts of a grid of the triangles' boxes,
+// see intersections.cpp) by any threads that call work(), each claiming the parts left: a thread
+// can join when it becomes free (the topology check of the same body, say, runs on a copy beside
+// the set-up). The mesh must outlive the test; the pairs are those of self_intersections() for any
+// number of parts or threads.
+// Parts a thread: enough that a thread that starts late still gets an even share of the rest.
+inline constexpr std::size_t kSelfIntersectionPartsPerThread = 8;
 class SelfIntersectionTest {
  public:
-  // `first_share`: the part of the triangles in the first slab (0: an equal part), for a first
-  // thread that starts before the others.
-  SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slabs,
-                       double first_share = 0);
+  SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t parts);
   ~SelfIntersectionTest();
   SelfIntersectionTest(const SelfIntersectionTest&) = delete;
   SelfIntersectionTest& operator=(const SelfIntersectionTest&) = delete;
   void work();
-  // No slab is claimed after this (those being tested finish): for a test whose answer is no
+  // No part is claimed after this (those being tested finish): for a test whose answer is no
   // longer wanted.
   void cancel();
-  // Once every call of work() has returned: the pairs, or the error of the lowest slab that threw.
+  // Once every call of work() has returned: the pairs, or the error of the lowest part that threw.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs();
 
  private:

@@ -1,12 +1,14 @@
-// Self-intersections of a closed, welded mesh. The pairs to test come from CGAL's box
-// intersection; each pair is decided by the same rules as CGAL's self_intersections() (neighbours
-// across an edge intersect only when folded flat onto each other; triangles sharing a corner only
-// when one's opposite edge meets the other), but most pairs are settled by floating-point
-// filters first. CGAL's version went to exact arithmetic for every flat pair of neighbours on a
+// Self-intersections of a closed, welded mesh. The pairs to test are those whose boxes meet (found
+// in a grid of cubes, see box_grid.hpp; CGAL's box intersection finds the pairs between two
+// meshes, in surface_contacts); each pair is decided by the same rules as CGAL's
+// self_intersections() (neighbours across an edge intersect only when folded flat onto each
+// other; triangles sharing a corner only when one's opposite edge meets the other), but most pairs
+// are settled by floating-point filters first. CGAL's version went to exact arithmetic for every flat pair of neighbours on a
 // face parallel to an axis (its coplanarity test is then exactly zero, and so is one projection
 // of its coplanar orientation): about half of the validation time on the casting set. What the
 // filters cannot settle goes to CGAL's exact (Epick) triangle and segment tests.
 #include "geometry/cgal_mesh.hpp"
+#include "geometry/box_grid.hpp"
 #include "geometry/predicates.hpp"
 
 #include <cutcell/error.hpp>
@@ -22,6 +24,7 @@
 #include <atomic>
 #include <exception>
 #include <iterator>
+#include <limits>
 
 namespace cutcell::geometry {
 namespace {
@@ -42,42 +45,24 @@ class Box : public CGAL::Box_intersection_d::Box_d<float, 3, CGAL::Box_intersect
 };
 using Point = detail::Kernel::Point_3;
 
-// Below this many boxes the algorithm compares all pairs: CGAL's self_intersections() uses the
-// same; the default (10) made validating fandisk_large 25% slower here.
+// Below this many boxes CGAL's box intersection compares all pairs: its self_intersections() uses
+// the same; the default (10) made validating fandisk_large 25% slower here (when that was ours).
 constexpr std::ptrdiff_t kCutoff = 2000;
 
-// The order in which the boxes hold the axes. CGAL's box intersection splits on a box's last
-// coordinate, then on the middle one, and sweeps along the first; the axis along which the boxes
-// overlap most does least harm in the middle, where it is only compared (a cylinder's cap is a
-// fan of triangles at one height). The overlap along an axis is estimated by the boxes' extents
-// over the model's: validating the casting set took 0.136 -> 0.106 s on one thread, the pulley
-// 0.071 -> 0.064 s (best of 7; of the six orders, those with this axis in the middle were fastest).
-using Axes = std::array<int, 3>;
-Axes box_axes(const TriangleMesh& m) {
-  std::array<double, 3> extents{};
-  const auto [lo, hi] = vertex_bounds(m);
-  for (const auto& t : m.triangles)
-    for (int a = 0; a < 3; ++a) {
-      const double x = m.vertices[t[0]][a], y = m.vertices[t[1]][a], z = m.vertices[t[2]][a];
-      extents[a] += std::max({x, y, z}) - std::min({x, y, z});
-    }
-  int worst = 0;
-  for (int a = 1; a < 3; ++a)
-    if (extents[a] * (hi[worst] - lo[worst]) > extents[worst] * (hi[a] - lo[a])) worst = a;
-  return {next_axis(worst), worst, next_axis(next_axis(worst))};
-}
-
-Box box_of(const TriangleMesh& m, std::uint32_t t, const Axes& axes) {
-  float lo[3], hi[3];
-  for (int b = 0; b < 3; ++b) {
-    const int a = axes[b];
+detail::FloatBox float_box_of(const TriangleMesh& m, std::uint32_t t) {
+  detail::FloatBox b;
+  for (int a = 0; a < 3; ++a) {
     double l = m.vertices[m.triangles[t][0]][a], h = l;
     for (int c = 1; c < 3; ++c) l = std::min(l, m.vertices[m.triangles[t][c]][a]), h = std::max(h, m.vertices[m.triangles[t][c]][a]);
-    // Single precision: half the bytes a box for the sweeps. Rounding is monotone, so boxes that
-    // overlap still do (the pairs it adds are settled by the pair test like any other).
-    lo[b] = float(l), hi[b] = float(h);
+    // Single precision: half the bytes a box. Rounding is monotone, so boxes that overlap still do
+    // (the pairs it adds are settled by the pair test like any other).
+    b.lo[a] = float(l), b.hi[a] = float(h);
   }
-  return Box(lo, hi, t);
+  return b;
+}
+Box box_of(const TriangleMesh& m, std::uint32_t t) {
+  detail::FloatBox b = float_box_of(m, t);
+  return Box(b.lo.data(), b.hi.data(), t);
 }
 
 Point point(const Vec3& p) { return Point(p[0], p[1], p[2]); }
@@ -301,49 +286,19 @@ class PairTest {
   std::vector<std::uint8_t> disjoint_angles_;  // per vertex: disjoint_flat_angles()
 };
 
-// Slabs across the longest side of the model for threads to work on side by side, bounded at
-// quantiles of the boxes' lower ends. A box is in every slab it overlaps, and a pair belongs to
-// the slab that holds the larger of its two lower ends (both boxes reach into it), so each pair
-// is tested once and the pairs found are the same for any number of slabs. One slab a thread:
-// more slabs balance the threads better, but each one costs more than its share (the pulley on
-// one thread: 41 ms in one slab, 50 ms in four, 67 ms in eight).
-struct Slabs {
-  int axis = 0;
-  std::vector<double> start;  // lower bound of each slab after the first
-  std::size_t count() const { return start.size() + 1; }
-  std::size_t of(double x) const { return std::size_t(std::upper_bound(start.begin(), start.end(), x) - start.begin()); }
-};
-
-Slabs slabs_for(const std::vector<Box>& boxes, std::size_t n, double first_share) {
-  Slabs s;
-  if (n <= 1) return s;  // one slab: no bounds to find
-  double lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) lo[a] = boxes.front().min_coord(a), hi[a] = boxes.front().max_coord(a);
-  for (const Box& b : boxes)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(b.min_coord(a))), hi[a] = std::max(hi[a], double(b.max_coord(a)));
-  for (int a = 1; a < 3; ++a)
-    if (hi[a] - lo[a] > hi[s.axis] - lo[s.axis]) s.axis = a;
-  std::vector<double> ends;
-  ends.reserve(boxes.size());
-  for (const Box& b : boxes) ends.push_back(b.min_coord(s.axis));
-  // The quantiles only, each in what is left above the one before (a sort of all the ends was 2 ms
-  // of the pulley's set-up, on the path of every validation).
-  auto from = ends.begin();
-  for (std::size_t k = 1; k < n; ++k) {
-    const double q = first_share + double(k - 1) * (1 - first_share) / double(n - 1);  // of the boxes below bound k
-    const auto at = ends.begin() + std::ptrdiff_t(std::min(ends.size() - 1, std::size_t(q * double(ends.size()))));
-    std::nth_element(from, at, ends.end());
-    from = at;
-    if (const double x = *at; s.start.empty() || x > s.start.back()) s.start.push_back(x);
-  }
-  return s;
-}
-
-std::vector<Box> in_slab(const std::vector<Box>& boxes, const Slabs& s, std::size_t k) {
-  std::vector<Box> out;
-  for (const Box& b : boxes)
-    if (s.of(b.min_coord(s.axis)) <= k && s.of(b.max_coord(s.axis)) >= k) out.push_back(b);
-  return out;
+// Parts of the grid's runs for threads to claim one by one, in about equal shares of the work
+// (the pairs a run can compare). Each pair is in one run, so the pairs found are the same for any
+// number of parts; a thread that starts early (the set-up's, beside a topology check) takes more of
+// them.
+std::vector<std::size_t> part_bounds(const detail::BoxGrid& grid, std::size_t n) {
+  std::vector<double> work(grid.runs() + 1, 0);
+  for (std::size_t r = 0; r < grid.runs(); ++r) work[r + 1] = work[r] + double(grid.run_size(r)) * double(grid.run_size(r) + 1);
+  std::vector<std::size_t> bounds{0};
+  for (std::size_t k = 1; k < n; ++k)
+    bounds.push_back(std::size_t(std::lower_bound(work.begin(), work.end(), double(k) / double(n) * work.back()) - work.begin()));
+  bounds.push_back(grid.runs());
+  for (auto& b : bounds) b = std::min(b, grid.runs());
+  return bounds;
 }
 }  // namespace
 
@@ -416,47 +371,41 @@ SpatialOrder in_spatial_order(const TriangleMesh& m) {
 }
 
 struct SelfIntersectionTest::State {
-  State(const TriangleMesh& input, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t slab_count, double first_share)
-      : order(in_spatial_order(input)), mesh(order.mesh.triangles.empty() ? input : order.mesh), test(mesh), changed(changed != nullptr),
-        max_pairs(max_pairs) {
-    std::vector<Box> all;
-    all.reserve(mesh.triangles.size());
-    const Axes axes = box_axes(mesh);
-    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) all.push_back(box_of(mesh, t, axes));
-    // With `changed`, pairs of unchanged triangles cannot intersect: the changed ones are tested
-    // among themselves and against the rest, so that no pair comes up twice.
+  State(const TriangleMesh& input, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t part_count)
+      : order(in_spatial_order(input)), mesh(order.mesh.triangles.empty() ? input : order.mesh), test(mesh), boxes(boxes_of(mesh)),
+        grid(boxes), max_pairs(max_pairs) {
+    // With `changed`, pairs of unchanged triangles cannot intersect: only pairs with a changed
+    // triangle are tested.
     if (changed) {
-      for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) ((*changed)[order.input_index(t)] ? query : rest).push_back(all[t]);
-      all.clear();
-    } else {
-      query = std::move(all);
+      wanted.resize(mesh.triangles.size());
+      for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) wanted[t] = (*changed)[order.input_index(t)];
+      if (std::none_of(wanted.begin(), wanted.end(), [](std::uint8_t w) { return w != 0; })) part_count = 0;
     }
-    if (query.empty()) slab_count = 0;
-    else slabs = slabs_for(query, slab_count, first_share > 0 ? first_share : 1.0 / double(slab_count));
-    found.resize(slab_count == 0 ? 0 : slabs.count());
+    if (part_count > 0) bounds = part_bounds(grid, part_count);
+    found.resize(bounds.empty() ? 0 : bounds.size() - 1);
     errors.resize(found.size());
   }
-  // Each slab keeps its smallest pairs, so the answer is the smallest max_pairs for any slabs.
+  static std::vector<detail::FloatBox> boxes_of(const TriangleMesh& m) {
+    std::vector<detail::FloatBox> out;
+    out.reserve(m.triangles.size());
+    for (std::uint32_t t = 0; t < m.triangles.size(); ++t) out.push_back(float_box_of(m, t));
+    return out;
+  }
+  // Each part keeps its smallest pairs, so the answer is the smallest max_pairs for any parts.
   void keep_smallest(Pairs& p) const {
     std::sort(p.begin(), p.end());
     if (p.size() > max_pairs) p.resize(max_pairs);
   }
-  void test_slab(std::size_t k) {
+  void test_part(std::size_t k) {
     Pairs out;
-    auto check = [&](const Box& a, const Box& b) {
-      const std::uint32_t f = a.info(), g = b.info();
-      if (f == g || slabs.of(std::max(a.min_coord(slabs.axis), b.min_coord(slabs.axis))) != k) return;
-      if (!test.intersect(f, g)) return;
-      out.push_back(std::minmax(order.input_index(f), order.input_index(g)));
-      if (out.size() >= 2 * max_pairs) keep_smallest(out);
-    };
-    auto slab_of = [&](const std::vector<Box>& boxes) { return slabs.count() == 1 ? boxes : in_slab(boxes, slabs, k); };
-    std::vector<Box> part = slab_of(query);
-    CGAL::box_self_intersection_d(part.begin(), part.end(), check, kCutoff);
-    if (changed) {
-      std::vector<Box> others = slab_of(rest);
-      CGAL::box_intersection_d(part.begin(), part.end(), others.begin(), others.end(), check, kCutoff);
-    }
+    const std::vector<std::uint8_t>* w = wanted.empty() ? nullptr : &wanted;
+    detail::BoxGrid::Room room;
+    for (std::size_t r = bounds[k]; r < bounds[k + 1]; ++r)
+      grid.pairs_in_run(r, w, room, [&](std::uint32_t f, std::uint32_t g) {
+        if (!test.intersect(f, g)) return;
+        out.push_back(std::minmax(order.input_index(f), order.input_index(g)));
+        if (out.size() >= 2 * max_pairs) keep_smallest(out);
+      });
     keep_smallest(out);
     found[k] = std::move(out);
   }
@@ -464,20 +413,21 @@ struct SelfIntersectionTest::State {
   const SpatialOrder order;
   const TriangleMesh& mesh;  // the input or its copy in spatial order
   const PairTest test;
-  const bool changed;
+  const std::vector<detail::FloatBox> boxes;  // per triangle of `mesh`
+  const detail::BoxGrid grid;
   const std::size_t max_pairs;
-  std::vector<Box> query, rest;  // without `changed`, all boxes are queries
-  Slabs slabs;
+  std::vector<std::uint8_t> wanted;  // per triangle of `mesh`, with `changed`: whether it changed
+  std::vector<std::size_t> bounds;   // of the parts, in the grid's runs
   std::vector<Pairs> found;
-  std::vector<std::exception_ptr> errors;  // per slab
+  std::vector<std::exception_ptr> errors;  // per part
   std::atomic<std::size_t> next{0};
 };
 
 SelfIntersectionTest::SelfIntersectionTest(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs,
-                                           std::size_t slabs, double first_share)
+                                           std::size_t parts)
     : state_(max_pairs == 0 || mesh.triangles.empty()
                  ? nullptr
-                 : std::make_unique<State>(mesh, changed, max_pairs, std::max<std::size_t>(slabs, 1), first_share)) {}
+                 : std::make_unique<State>(mesh, changed, max_pairs, std::max<std::size_t>(parts, 1))) {}
 
 SelfIntersectionTest::~SelfIntersectionTest() = default;
 
@@ -486,7 +436,7 @@ void SelfIntersectionTest::work() {
   State& s = *state_;
   for (std::size_t k; (k = s.next.fetch_add(1)) < s.found.size();) {
     try {
-      s.test_slab(k);
+      s.test_part(k);
     } catch (...) {
       s.errors[k] = std::current_exception();
     }
@@ -508,7 +458,7 @@ Pairs SelfIntersectionTest::pairs() {
 }
 
 Pairs self_intersections(const TriangleMesh& mesh, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, Threads threads) {
-  SelfIntersectionTest test(mesh, changed, max_pairs, std::size_t(threads.count()));
+  SelfIntersectionTest test(mesh, changed, max_pairs, kSelfIntersectionPartsPerThread * std::size_t(threads.count()));
   parallel_for(std::size_t(threads.count()), threads, [&](std::size_t) { test.work(); });
   return test.pairs();
 }
@@ -550,7 +500,6 @@ class TaggedBox : public CGAL::Box_intersection_d::Box_d<float, 3, CGAL::Box_int
 }  // namespace
 
 SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& pairs) {
-  const Axes axes{0, 1, 2};  // the same for every mesh, so that boxes of two meshes compare
   std::vector<std::vector<TaggedBox>> boxes(meshes.size());
   std::vector<BoxBounds> bounds(meshes.size());
   std::size_t next_id = 0;
@@ -563,7 +512,7 @@ SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes,
       if (boxes[m].empty() && !meshes[m]->triangles.empty()) {
         boxes[m].reserve(meshes[m]->triangles.size());
         for (std::uint32_t t = 0; t < meshes[m]->triangles.size(); ++t) {
-          const Box b = box_of(*meshes[m], t, axes);
+          const Box b = box_of(*meshes[m], t);
           bounds[m].add(b);
           boxes[m].emplace_back(b, next_id++);
         }

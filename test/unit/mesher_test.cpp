@@ -514,23 +514,22 @@ TEST(Validation, SelfIntersectionIsAnError) {
   }
 }
 
-// The test run slab by slab by threads that join it finds the pairs of the one-call test, for any
-// number of slabs and threads, with and without `changed` (two spheres through each other, a
+// The test run part by part by threads that join it finds the pairs of the one-call test, for any
+// number of parts and threads, with and without `changed` (two spheres through each other, a
 // cube through both: dozens of pairs).
-TEST(Validation, SlabsClaimedByAnyThreadsFindTheSamePairs) {
+TEST(Validation, PartsClaimedByAnyThreadsFindTheSamePairs) {
   const auto m = merged(merged(uv_sphere({0, 0, 0}, 1, 8, 12), uv_sphere({0.7, 0.2, 0.1}, 1, 8, 12)), box({-0.2, -0.3, -1.5}, {0.4, 0.3, 1.5}));
   std::vector<std::uint8_t> changed(m.triangles.size(), 0);
   for (std::size_t t = 0; t < changed.size(); t += 3) changed[t] = 1;
   for (const std::vector<std::uint8_t>* c : std::vector<const std::vector<std::uint8_t>*>{nullptr, &changed}) {
     const auto want = geometry::self_intersections(m, c, 10000, 1);
     ASSERT_GT(want.size(), 20u);
-    for (const std::size_t slabs : {1u, 2u, 3u, 7u})
-      for (const int threads : {1, 2, 3})
-        for (const double first_share : {0.0, 0.05, 0.6, 0.99}) {  // 0: equal slabs
-          geometry::SelfIntersectionTest test(m, c, 10000, slabs, first_share);
-          parallel_for(std::size_t(threads), threads, [&](std::size_t) { test.work(); });
-          EXPECT_EQ(test.pairs(), want) << slabs << " slabs, " << threads << " threads, first slab " << first_share;
-        }
+    for (const std::size_t parts : {1u, 2u, 3u, 7u, 16u, 1000u})
+      for (const int threads : {1, 2, 3}) {
+        geometry::SelfIntersectionTest test(m, c, 10000, parts);
+        parallel_for(std::size_t(threads), threads, [&](std::size_t) { test.work(); });
+        EXPECT_EQ(test.pairs(), want) << parts << " parts, " << threads << " threads";
+      }
     geometry::SelfIntersectionTest first(m, c, 1, 3);
     first.work();
     EXPECT_EQ(first.pairs(), std::vector(want.begin(), want.begin() + 1));

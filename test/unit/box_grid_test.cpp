@@ -1,0 +1,85 @@
+// The self-intersection test's broad phase against every pair compared: each pair of boxes that
+// meet (touching ones too) comes out exactly once, whatever cubes the boxes span.
+#include "geometry/box_grid.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <utility>
+#include <vector>
+
+namespace cutcell::geometry::detail {
+namespace {
+
+using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
+
+bool meet(const FloatBox& a, const FloatBox& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.hi[k] < b.lo[k] || b.hi[k] < a.lo[k]) return false;
+  return true;
+}
+
+Pairs every_pair(const std::vector<FloatBox>& boxes, const std::vector<std::uint8_t>* wanted) {
+  Pairs out;
+  for (std::uint32_t i = 0; i < boxes.size(); ++i)
+    for (std::uint32_t j = i + 1; j < boxes.size(); ++j)
+      if (meet(boxes[i], boxes[j]) && (!wanted || (*wanted)[i] || (*wanted)[j])) out.push_back({i, j});
+  return out;
+}
+
+Pairs grid_pairs(const BoxGrid& grid, const std::vector<std::uint8_t>* wanted) {
+  Pairs out;
+  BoxGrid::Room room;
+  for (std::size_t r = 0; r < grid.runs(); ++r) grid.pairs_in_run(r, wanted, room, [&](std::uint32_t i, std::uint32_t j) { out.push_back({i, j}); });
+  std::sort(out.begin(), out.end());  // duplicates stay, and fail the comparison
+  return out;
+}
+
+// Boxes on a lattice of quarters, so that many touch along faces, edges and corners: mostly small
+// ones, some long along one axis or two (a fan's triangles), flat and point-like ones, and a few
+// across everything.
+std::vector<FloatBox> lattice_boxes(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> corner(0, 80), small(0, 4), shape(0, 19);
+  std::vector<FloatBox> boxes;
+  for (std::size_t b = 0; b < n; ++b) {
+    FloatBox box;
+    const int kind = shape(rng);
+    for (int k = 0; k < 3; ++k) {
+      int lo = corner(rng), size = small(rng);
+      if (kind == 0 && k == 0) size = 40;                   // long along x
+      if (kind == 1 && k < 2) size = 30;                    // long along x and y
+      if (kind == 2 && k == 2) size = 0;                    // flat
+      if (kind == 3) size = 0;                              // a point
+      if (kind == 4 && b % 50 == 0) lo = 0, size = 100;     // across everything
+      box.lo[k] = float(lo) / 4, box.hi[k] = float(lo + size) / 4;
+    }
+    boxes.push_back(box);
+  }
+  return boxes;
+}
+
+TEST(BoxGrid, FindsEveryPairOfMeetingBoxesOnce) {
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    const auto boxes = lattice_boxes(3000, seed);
+    const BoxGrid grid(boxes);
+    ASSERT_GT(grid.runs(), 100u) << "a grid of few cubes would not test the cubes' rule";
+    const Pairs want = every_pair(boxes, nullptr);
+    ASSERT_GT(want.size(), 3000u);
+    EXPECT_EQ(grid_pairs(grid, nullptr), want) << "seed " << seed;
+    std::vector<std::uint8_t> wanted(boxes.size(), 0);
+    for (std::size_t b = 0; b < wanted.size(); b += 7) wanted[b] = 1;
+    EXPECT_EQ(grid_pairs(grid, &wanted), every_pair(boxes, &wanted)) << "seed " << seed << ", wanted";
+  }
+}
+
+TEST(BoxGrid, BoxesAllAtOnePointAllMeet) {
+  const std::vector<FloatBox> boxes(40, FloatBox{{1, 2, 3}, {1, 2, 3}});
+  const BoxGrid grid(boxes);
+  EXPECT_EQ(grid_pairs(grid, nullptr).size(), 40u * 39 / 2);
+  const std::vector<FloatBox> none;
+  EXPECT_TRUE(grid_pairs(BoxGrid(none), nullptr).empty());
+}
+
+}  // namespace
+}  // namespace cutcell::geometry::detail
