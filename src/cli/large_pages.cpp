@@ -13,6 +13,7 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -36,10 +37,36 @@
 // output on tmpfs, medians of per-round differences): at 129,500 cells pulley total -13 ms (9 of
 // 9), casting set -34 ms (6 of 9, its union -24); at 3.5 million -21 and -36 ms; at 16 million
 // -19 and -38 ms; 4 MiB gained half as much, 256 MiB no more than 64.
-void cutcell::cli::tune_heap_for_reuse_and_growth() {
+//
+//
+// The main heap starts where the program's data ends, not on a 2 MiB boundary, and its first 2 MiB
+// or so are not advised for huge pages (glibc advises what the heap grows by, and a huge page needs
+// a whole 2 MiB inside advised memory, untouched): blocks there come in 4 KiB pages, and that is
+// where the reader's first blocks went (its table of positions, the triangles, the vertices: 500
+// of the pulley's 920 faults at 129,500 cells, about 10 us each, on the serial path). A pad that is
+// never touched past its first bytes now fills the heap up to the first huge page of its growth:
+// the pulley's run faults 410 times. A/B in one loop (9 rounds, 129,500 cells): read -4.6 ms
+// pulley, -5.5 turbine, -6.9 fandisk_large, -3.7 the casting set (9 of 9 each).
+cutcell::cli::HeapPad cutcell::cli::tune_heap_for_reuse_and_growth() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest; bigger blocks are still mapped
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
   ::mallopt(M_TOP_PAD, 64 << 20);
+  HeapPad pad(nullptr, &std::free);
+#if !defined(__SANITIZE_ADDRESS__) && !defined(CUTCELL_NO_LARGE_PAGES)
+  // A block larger than any freed yet comes from the heap's top, which it shows; freed, it joins
+  // the top again. The pad reaches to the first huge page above the heap's end, where the heap's
+  // next growth (which glibc advises for huge pages) begins: the pages below it were touched
+  // already, or lie in a huge page that the heap did not wholly hold when it was first touched.
+  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+  void* probe = std::malloc(1 << 20);
+  if (!probe) return pad;
+  const auto top = reinterpret_cast<std::uintptr_t>(probe);
+  std::free(probe);
+  const auto end = reinterpret_cast<std::uintptr_t>(::sbrk(0));  // only asks where the heap ends
+  if (end == std::uintptr_t(-1) || end < top || end - top > (std::uintptr_t(64) << 20)) return pad;  // not the heap we know
+  pad.reset(std::malloc((end + kHuge - 1) / kHuge * kHuge - top));
+#endif
+  return pad;
 }
 
 // glibc's malloc can ask for huge pages for its own heaps (the tunable glibc.malloc.hugetlb=1):

@@ -125,7 +125,7 @@ int mesh_command(const std::vector<std::string>& args) {
     reporter.progress = [&](const std::string& stage) {
       if (elapsed() >= 1.0) std::fprintf(stderr, "cutcell: [%7.2f s] %s\n", elapsed(), stage.c_str());
     };
-  tune_heap_for_reuse_and_growth();
+  const HeapPad heap_pad = tune_heap_for_reuse_and_growth();
   ThreadPool pool;  // for reading, meshing and writing
   options.settings.pool = out.pool = &pool;
   MeshResult result = run_mesher(options, reporter);

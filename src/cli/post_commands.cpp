@@ -117,7 +117,7 @@ int asm_command(const std::vector<std::string>& args) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (!std::filesystem::is_directory(dir)) fail(ErrorKind::BadInput, dir + ": cannot create output folder");
-  tune_heap_for_reuse_and_growth();
+  const HeapPad heap_pad = tune_heap_for_reuse_and_growth();
   ThreadPool pool;  // for every step
   options.pool = &pool;
   const post::ShapeMapper mapper(mesh, options);
