@@ -307,10 +307,13 @@ using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
 // A copy of a mesh whose triangles are scattered through its file, in spatial order: its triangles
 // along a Z-order curve through their centres (1,024 steps an axis; a radix sort by 10 bits three
 // times), its vertices in the order of first use, and per triangle its index in the input. The
-// pairs the sweep finds then lie near each other in memory, with their planes and corners: a
-// pulley with its facets shuffled validated in 0.13-0.19 s on one thread, 0.10-0.11 in this order.
-// A file in a local order keeps it: the pulley's own order (ring by ring) beat every reordering
-// (`BM_SelfIntersections` 52-55 ms against 60-72 in Z-order or along any axis).
+// pairs a cube of the grid finds then lie near each other in memory, with their planes and
+// corners: a pulley with its facets shuffled validated in 0.13-0.19 s on one thread, 0.10-0.11 in
+// this order (with CGAL's box intersection); with the grid, 48 against 38 ms on two threads (9 of
+// 11 rounds). A file in a local order keeps it: the pulley's own order (ring by ring) beat every
+// reordering (`BM_SelfIntersections` 52-55 ms against 60-72 in Z-order or along any axis, with
+// CGAL's), and fandisk_large, scattered by this test, validates as fast in its own order as in
+// this one with the grid (21 rounds, within 0.1 ms).
 struct SpatialOrder {
   TriangleMesh mesh;                   // empty: the input's order is kept
   std::vector<std::uint32_t> original;
