@@ -24,13 +24,16 @@ struct Grid {
   // The cell's own size from the plane table (equal to spacing unless planes were rounded).
   double width(int a, std::int64_t i) const { return plane[a][i + 1] - plane[a][i]; }
   double cell_volume(const std::array<std::int64_t, 3>& idx) const { return width(0, idx[0]) * width(1, idx[1]) * width(2, idx[2]); }
+  // 1 / spacing, for cell_of's guesses (grid_from sets it; zero only costs the guesses).
+  Vec3 inverse_spacing{};
   // Largest i with plane[a][i] <= x (the perturbation puts a point on a plane on its + side);
   // -1 below the grid, dims[a] at or above its last plane. A guess from the spacing, corrected
-  // against the plane table, which is what decides (a binary search was 4% of a run).
+  // against the plane table, which is what decides (a binary search was 4% of a run; the guess by
+  // a division was 14% of the candidate scan, so it multiplies: its last bit does not matter).
   std::int64_t cell_of(int a, double x) const {
     const auto& p = plane[a];
     const auto last = std::int64_t(p.size()) - 1;
-    const double guess = std::floor((x - origin[a]) / spacing[a]);
+    const double guess = std::floor((x - origin[a]) * inverse_spacing[a]);
     std::int64_t i = guess >= double(last) ? last : guess >= 0 ? std::int64_t(guess) : -1;  // NaN: -1
     while (i < last && p[std::size_t(i + 1)] <= x) ++i;
     while (i >= 0 && p[std::size_t(i)] > x) --i;

@@ -61,6 +61,7 @@ Grid grid_from(const Vec3& origin, const Vec3& spacing, const std::array<std::in
   g.spacing = spacing;
   g.dims = dims;
   for (int a = 0; a < 3; ++a) {
+    g.inverse_spacing[a] = spacing[a] > 0 ? 1 / spacing[a] : 0;
     g.plane[a].resize(dims[a] + 1);
     for (std::int64_t i = 0; i <= dims[a]; ++i) g.plane[a][i] = origin[a] + double(i) * spacing[a];
   }
