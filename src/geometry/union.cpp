@@ -152,19 +152,20 @@ TriangleMesh welded(const std::vector<Vec3>& points, const Mesh& sm) {
   return m;
 }
 
-// Rounds the exact result to doubles, welding equal points again, in a canonical order: vertices
-// sorted by coordinates, each triangle starting at its smallest vertex, triangles sorted. The
-// corefinement's own order of vertices and faces follows the heap's layout (the same triangles
-// came out in another order after other allocations, or with longer input paths), and the order
-// decides the facet numbers, the order of a cell's body faces and the last digits of sums.
+// The exact result's points rounded to doubles, by vertex index (removed vertices included). Then
+// welded() welds equal points again, in a canonical order: vertices sorted by coordinates, each
+// triangle starting at its smallest vertex, triangles sorted. The corefinement's own order of
+// vertices and faces follows the heap's layout (the same triangles came out in another order after
+// other allocations, or with longer input paths), and the order decides the facet numbers, the
+// order of a cell's body faces and the last digits of sums.
 // Forces every exact point, so that the intervals interval_volume() then sees are the tight ones.
 // The exact values are forced on all threads: CGAL's lazy numbers evaluate each node of their
 // history once, under a once-flag (CGAL_HAS_THREADS), and the value does not depend on who
 // evaluated it. Casting set: the rounding 29 -> 13 ms on two threads.
 // A mesh with removed elements (a corefinement's result in place) is taken as it is: collecting the
 // garbage took 8 ms on the casting set.
-TriangleMesh to_rounded(const ExactMesh& sm, Threads threads) {
-  std::vector<Vec3> rounded(sm.num_vertices());  // by index, removed vertices included
+std::vector<Vec3> rounded_points(const ExactMesh& sm, Threads threads) {
+  std::vector<Vec3> rounded(sm.num_vertices());
   const auto bounds = chunk_bounds(rounded.size(), 2048);
   parallel_for(bounds.size() - 1, threads, [&](std::size_t c) {
     for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
@@ -174,7 +175,7 @@ TriangleMesh to_rounded(const ExactMesh& sm, Threads threads) {
       rounded[i] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
     }
   });
-  return welded(rounded, sm);  // nearest_double gives no -0, so equal points compare equal
+  return rounded;  // nearest_double gives no -0, so equal points compare equal in welded()
 }
 
 // The ulps of the largest coordinate within which mend_rounding_slivers() mends: rounding moves a
@@ -384,7 +385,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
 // volume took longer than the union): the midpoint of a rigorous interval whose half-width grows
 // with the number of facets (3e-12 of the volume on the casting set's 46,000 facets), so two
 // triangulations of the same union can differ in the last digits. Deterministic for one
-// triangulation once to_rounded() has made every point's interval tight.
+// triangulation once rounded_points() has made every point's interval tight.
 double interval_volume(const ExactMesh& sm) {
   using I = CGAL::Interval_nt<false>;
   using Point = std::array<I, 3>;
@@ -615,9 +616,15 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
                                 "itself along an edge or at a point outside the bodies' common volume (bodies that only touch there, or a "
                                 "body pinched there); move a body off the contact (1e-6 of its size is enough) or mesh with --no-union");
     }
-    TriangleMesh rounded = to_rounded(exact, threads);  // first: see to_rounded()
-    const SliverMends mended = mend_slivers(rounded);
-    const double union_volume = interval_volume(exact);
+    // The rounding first (see rounded_points()); then the weld and the mends, with the volume
+    // summed beside them: it reads the exact points only, they read only the rounded ones and the
+    // exact mesh's faces (casting set: 4.4 ms of volume beside 8 ms of weld and mends).
+    const std::vector<Vec3> points = rounded_points(exact, threads);
+    TriangleMesh rounded;
+    SliverMends mended;
+    double union_volume = 0;
+    run_beside(
+        threads, [&] { rounded = welded(points, exact), mended = mend_slivers(rounded); }, [&] { union_volume = interval_volume(exact); });
     Body u;
     u.id = group.front()->id;
     u.source = "union of";
