@@ -38,7 +38,6 @@
 // 9), casting set -34 ms (6 of 9, its union -24); at 3.5 million -21 and -36 ms; at 16 million
 // -19 and -38 ms; 4 MiB gained half as much, 256 MiB no more than 64.
 //
-//
 // The main heap starts where the program's data ends, not on a 2 MiB boundary, and its first 2 MiB
 // or so are not advised for huge pages (glibc advises what the heap grows by, and a huge page needs
 // a whole 2 MiB inside advised memory, untouched): blocks there come in 4 KiB pages, and that is
@@ -63,7 +62,9 @@ cutcell::cli::HeapPad cutcell::cli::tune_heap_for_reuse_and_growth() {
   const auto top = reinterpret_cast<std::uintptr_t>(probe);
   std::free(probe);
   const auto end = reinterpret_cast<std::uintptr_t>(::sbrk(0));  // only asks where the heap ends
-  if (end == std::uintptr_t(-1) || end < top || end - top > (std::uintptr_t(64) << 20)) return pad;  // not the heap we know
+  // Left as it is where the probe came from elsewhere than the top, or grew the heap (by 64 MiB):
+  // its growth is advised already.
+  if (end == std::uintptr_t(-1) || end < top || end - top > (std::uintptr_t(64) << 20)) return pad;
   pad.reset(std::malloc((end + kHuge - 1) / kHuge * kHuge - top));
 #endif
   return pad;

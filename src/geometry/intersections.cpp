@@ -3,10 +3,11 @@
 // meshes, in surface_contacts); each pair is decided by the same rules as CGAL's
 // self_intersections() (neighbours across an edge intersect only when folded flat onto each
 // other; triangles sharing a corner only when one's opposite edge meets the other), but most pairs
-// are settled by floating-point filters first. CGAL's version went to exact arithmetic for every flat pair of neighbours on a
-// face parallel to an axis (its coplanarity test is then exactly zero, and so is one projection
-// of its coplanar orientation): about half of the validation time on the casting set. What the
-// filters cannot settle goes to CGAL's exact (Epick) triangle and segment tests.
+// are settled by floating-point filters first. CGAL's version went to exact arithmetic for every
+// flat pair of neighbours on a face parallel to an axis (its coplanarity test is then exactly
+// zero, and so is one projection of its coplanar orientation): about half of the validation time
+// on the casting set. What the filters cannot settle goes to CGAL's exact (Epick) triangle and
+// segment tests.
 #include "geometry/cgal_mesh.hpp"
 #include "geometry/box_grid.hpp"
 #include "geometry/predicates.hpp"
@@ -24,7 +25,6 @@
 #include <atomic>
 #include <exception>
 #include <iterator>
-#include <limits>
 
 namespace cutcell::geometry {
 namespace {
