@@ -62,8 +62,8 @@ cutcell::cli::HeapPad cutcell::cli::tune_heap_for_reuse_and_growth() {
   const auto top = reinterpret_cast<std::uintptr_t>(probe);
   std::free(probe);
   const auto end = reinterpret_cast<std::uintptr_t>(::sbrk(0));  // only asks where the heap ends
-  // Left as it is where the probe came from elsewhere than the top, or grew the heap (by 64 MiB):
-  // its growth is advised already.
+  // No pad (the heap as before) where the probe came from elsewhere than the top, or had to grow
+  // the heap (by 64 MiB) itself.
   if (end == std::uintptr_t(-1) || end < top || end - top > (std::uintptr_t(64) << 20)) return pad;
   pad.reset(std::malloc((end + kHuge - 1) / kHuge * kHuge - top));
 #endif
