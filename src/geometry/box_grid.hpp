@@ -62,6 +62,19 @@ class BoxGrid {
   std::size_t runs() const { return run_cube_.size(); }
   std::size_t run_size(std::size_t r) const { return run_start_[r + 1] - run_start_[r]; }
 
+  // Whether the grid holds the boxes apart enough to be worth its comparisons: at most
+  // kComparisonsPerBox a box on average, counting every two boxes of a cube. A uniform grid fails
+  // where many small boxes crowd into a few cubes: a fine detail far inside a large model, or
+  // beside a few boxes across all of it, which make the cubes large (a dense sphere of 50,000
+  // triangles inside a tetrahedron 1,000 times its size: 1.3 s against CGAL's 50 ms). The pulley
+  // makes 58 a box, the sprue's fans 355.
+  static constexpr double kComparisonsPerBox = 1024;
+  bool worth_it() const {
+    double comparisons = 0;
+    for (std::size_t r = 0; r < runs(); ++r) comparisons += double(run_size(r)) * double(run_size(r) - 1) / 2;
+    return comparisons <= kComparisonsPerBox * double(boxes_.size());
+  }
+
   // A box of a run, with what the comparisons need side by side.
   struct Entry {
     FloatBox box;

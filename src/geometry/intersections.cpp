@@ -384,7 +384,10 @@ struct SelfIntersectionTest::State {
       for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) wanted[t] = (*changed)[order.input_index(t)];
       if (std::none_of(wanted.begin(), wanted.end(), [](std::uint8_t w) { return w != 0; })) part_count = 0;
     }
-    if (part_count > 0) bounds = part_bounds(grid, part_count);
+    // Where the grid does not hold the boxes apart, CGAL's box intersection finds the pairs, on one
+    // thread (its running time does not depend on how the boxes crowd).
+    by_cgal = !grid.worth_it();
+    if (part_count > 0) bounds = by_cgal ? std::vector<std::size_t>{0, 0} : part_bounds(grid, part_count);
     found.resize(bounds.empty() ? 0 : bounds.size() - 1);
     errors.resize(found.size());
   }
@@ -401,16 +404,33 @@ struct SelfIntersectionTest::State {
   }
   void test_part(std::size_t k) {
     Pairs out;
+    const auto check = [&](std::uint32_t f, std::uint32_t g) {
+      if (!test.intersect(f, g)) return;
+      out.push_back(std::minmax(order.input_index(f), order.input_index(g)));
+      if (out.size() >= 2 * max_pairs) keep_smallest(out);
+    };
     const std::vector<std::uint8_t>* w = wanted.empty() ? nullptr : &wanted;
-    detail::BoxGrid::Room room;
-    for (std::size_t r = bounds[k]; r < bounds[k + 1]; ++r)
-      grid.pairs_in_run(r, w, room, [&](std::uint32_t f, std::uint32_t g) {
-        if (!test.intersect(f, g)) return;
-        out.push_back(std::minmax(order.input_index(f), order.input_index(g)));
-        if (out.size() >= 2 * max_pairs) keep_smallest(out);
-      });
+    if (by_cgal) {
+      pairs_by_cgal(w, check);
+    } else {
+      detail::BoxGrid::Room room;
+      for (std::size_t r = bounds[k]; r < bounds[k + 1]; ++r) grid.pairs_in_run(r, w, room, check);
+    }
     keep_smallest(out);
     found[k] = std::move(out);
+  }
+  // The pairs of boxes that meet by CGAL's box intersection: with `wanted`, the wanted boxes among
+  // themselves and against the rest, so that no pair comes up twice.
+  template <class F>
+  void pairs_by_cgal(const std::vector<std::uint8_t>* wanted, F& check) const {
+    std::vector<Box> query, rest;
+    for (std::uint32_t t = 0; t < boxes.size(); ++t) {
+      detail::FloatBox b = boxes[t];  // CGAL's box takes its corners by non-const pointers
+      (!wanted || (*wanted)[t] ? query : rest).emplace_back(b.lo.data(), b.hi.data(), t);
+    }
+    const auto meet = [&](const Box& a, const Box& b) { check(std::min(a.info(), b.info()), std::max(a.info(), b.info())); };
+    CGAL::box_self_intersection_d(query.begin(), query.end(), meet, kCutoff);
+    if (wanted) CGAL::box_intersection_d(query.begin(), query.end(), rest.begin(), rest.end(), meet, kCutoff);
   }
 
   const SpatialOrder order;
@@ -420,6 +440,7 @@ struct SelfIntersectionTest::State {
   const detail::BoxGrid grid;
   const std::size_t max_pairs;
   std::vector<std::uint8_t> wanted;  // per triangle of `mesh`, with `changed`: whether it changed
+  bool by_cgal = false;              // one part: CGAL's box intersection instead of the grid
   std::vector<std::size_t> bounds;   // of the parts, in the grid's runs
   std::vector<Pairs> found;
   std::vector<std::exception_ptr> errors;  // per part

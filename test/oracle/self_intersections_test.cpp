@@ -2,6 +2,8 @@
 // random pairs of triangles with lattice corners (coplanar, collinear and touching cases are
 // common there) and on every pair of real meshes, self-intersecting ones included.
 #include "checks.hpp"
+#include "geometry/box_grid.hpp"
+#include "shapes.hpp"
 
 #include <cutcell/error.hpp>
 #include <cutcell/geometry.hpp>
@@ -240,6 +242,36 @@ TEST(SelfIntersections, ChangedTrianglesAndMaxPairs) {
     EXPECT_EQ(geometry::self_intersections(b.mesh, &changed, std::size_t(-1), threads), want) << threads << " threads";
     const decltype(all) smallest(all.begin(), all.begin() + 2);
     EXPECT_EQ(geometry::self_intersections(b.mesh, nullptr, 2, threads), smallest) << threads << " threads";
+  }
+}
+
+// A fine detail crowded into a few cubes of the grid (two dense spheres through each other inside a
+// tetrahedron 1,000 times their size): the grid is not worth it there, and CGAL's box intersection
+// finds the pairs; they are CGAL's own, with and without `changed`, on 1 and 2 threads.
+TEST(SelfIntersections, ACrowdedDetailInALargeModelMatchesCgal) {
+  TriangleMesh m = merged(uv_sphere({300, 300, 300}, 0.5, 120, 160), uv_sphere({300.3, 300.1, 300.05}, 0.5, 120, 160));
+  m = merged(m, tetrahedron({0, 0, 0}, {1000, 0, 0}, {0, 1000, 0}, {0, 0, 1000}));
+  std::vector<geometry::detail::FloatBox> boxes;
+  for (const Tri& t : m.triangles) {
+    geometry::detail::FloatBox b;
+    for (int a = 0; a < 3; ++a) {
+      const double x = m.vertices[t[0]][a], y = m.vertices[t[1]][a], z = m.vertices[t[2]][a];
+      b.lo[a] = float(std::min({x, y, z})), b.hi[a] = float(std::max({x, y, z}));
+    }
+    boxes.push_back(b);
+  }
+  ASSERT_FALSE(geometry::detail::BoxGrid(boxes).worth_it()) << "the test must take CGAL's way";
+  const auto theirs = cgal_pairs(m);
+  ASSERT_TRUE(theirs);
+  ASSERT_GT(theirs->size(), 100u);
+  std::vector<std::uint8_t> changed(m.triangles.size(), 0);
+  for (std::size_t t = 0; t < changed.size(); t += 3) changed[t] = 1;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> want;
+  for (const auto& p : *theirs)
+    if (changed[p.first] || changed[p.second]) want.push_back(p);
+  for (int threads : {1, 2}) {
+    EXPECT_EQ(geometry::self_intersections(m, nullptr, std::size_t(-1), threads), *theirs) << threads << " threads";
+    EXPECT_EQ(geometry::self_intersections(m, &changed, std::size_t(-1), threads), want) << threads << " threads, changed";
   }
 }
 

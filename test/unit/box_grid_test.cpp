@@ -64,6 +64,7 @@ TEST(BoxGrid, FindsEveryPairOfMeetingBoxesOnce) {
     const auto boxes = lattice_boxes(3000, seed);
     const BoxGrid grid(boxes);
     ASSERT_GT(grid.runs(), 100u) << "a grid of few cubes would not test the cubes' rule";
+    EXPECT_TRUE(grid.worth_it());
     const Pairs want = every_pair(boxes, nullptr);
     ASSERT_GT(want.size(), 3000u);
     EXPECT_EQ(grid_pairs(grid, nullptr), want) << "seed " << seed;
@@ -71,6 +72,18 @@ TEST(BoxGrid, FindsEveryPairOfMeetingBoxesOnce) {
     for (std::size_t b = 0; b < wanted.size(); b += 7) wanted[b] = 1;
     EXPECT_EQ(grid_pairs(grid, &wanted), every_pair(boxes, &wanted)) << "seed " << seed << ", wanted";
   }
+}
+
+// Small boxes crowded into a few cubes by a few boxes across a model 1,000 times their size: the
+// grid is not worth it (self_intersections then takes CGAL's box intersection).
+TEST(BoxGrid, ADenseClusterInALargeModelIsNotWorthIt) {
+  auto boxes = lattice_boxes(3000, 4);
+  for (auto& b : boxes)
+    for (int k = 0; k < 3; ++k) b.lo[k] /= 100, b.hi[k] /= 100;  // all within 0.25 of the origin
+  for (int k = 0; k < 4; ++k) boxes.push_back(FloatBox{{0, 0, 0}, {250, 250, 250}});
+  const BoxGrid grid(boxes);
+  EXPECT_FALSE(grid.worth_it());
+  EXPECT_EQ(grid_pairs(grid, nullptr), every_pair(boxes, nullptr));  // still right, only slow
 }
 
 TEST(BoxGrid, BoxesAllAtOnePointAllMeet) {
