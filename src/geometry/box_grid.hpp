@@ -10,9 +10,9 @@
 // make all three axes between them are compared, and every two boxes are compared in one cube
 // only (comparing them in every cube they share was 3.8 million comparisons for the pulley's
 // 520,000 pairs).
-// CGAL's box intersection, which this replaces there, took 25 of the pulley's 38 ms of
-// self-intersection test on one thread: its sweeps compare every two boxes that overlap along one
-// axis, and a flat part's faces overlap along two.
+// CGAL's box intersection, which this replaces there (but where the grid is not worth_it()), took
+// 25 of the pulley's 38 ms of self-intersection test on one thread: its sweeps compare every two
+// boxes that overlap along one axis, and a flat part's faces overlap along two.
 #include <algorithm>
 #include <array>
 #include <cmath>
