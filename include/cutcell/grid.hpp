@@ -24,7 +24,8 @@ struct Grid {
   // The cell's own size from the plane table (equal to spacing unless planes were rounded).
   double width(int a, std::int64_t i) const { return plane[a][i + 1] - plane[a][i]; }
   double cell_volume(const std::array<std::int64_t, 3>& idx) const { return width(0, idx[0]) * width(1, idx[1]) * width(2, idx[2]); }
-  // 1 / spacing, for cell_of's guesses (grid_from sets it; zero only costs the guesses).
+  // 1 / spacing, for cell_of's guesses (grid_from sets it; zero would leave every guess at the first
+  // plane, right but slow).
   Vec3 inverse_spacing{};
   // Largest i with plane[a][i] <= x (the perturbation puts a point on a plane on its + side);
   // -1 below the grid, dims[a] at or above its last plane. A guess from the spacing, corrected

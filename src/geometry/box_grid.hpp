@@ -62,6 +62,20 @@ class BoxGrid {
   std::size_t runs() const { return run_cube_.size(); }
   std::size_t run_size(std::size_t r) const { return run_start_[r + 1] - run_start_[r]; }
 
+  // Bounds of n parts of the runs for threads to claim one by one, in about equal shares of the
+  // work (the pairs a run can compare): parts k covers runs [bounds[k], bounds[k + 1]), every run
+  // in one part. Each pair is in one run, so the pairs found are the same for any number of parts;
+  // a thread that starts early (the set-up's, beside a topology check) takes more of them.
+  std::vector<std::size_t> part_bounds(std::size_t n) const {
+    std::vector<double> work(runs() + 1, 0);
+    for (std::size_t r = 0; r < runs(); ++r) work[r + 1] = work[r] + double(run_size(r)) * double(run_size(r) + 1);
+    std::vector<std::size_t> bounds{0};
+    for (std::size_t k = 1; k < n; ++k)
+      bounds.push_back(std::min(runs(), std::size_t(std::lower_bound(work.begin(), work.end(), double(k) / double(n) * work.back()) - work.begin())));
+    bounds.push_back(runs());
+    return bounds;
+  }
+
   // Whether the grid holds the boxes apart enough to be worth its comparisons: at most
   // kComparisonsPerBox a box on average, counting every two boxes of a cube. A uniform grid fails
   // where many small boxes crowd into a few cubes: a fine detail far inside a large model, or

@@ -46,7 +46,7 @@ class Box : public CGAL::Box_intersection_d::Box_d<float, 3, CGAL::Box_intersect
 using Point = detail::Kernel::Point_3;
 
 // Below this many boxes CGAL's box intersection compares all pairs: its self_intersections() uses
-// the same; the default (10) made validating fandisk_large 25% slower here (when that was ours).
+// the same; the default (10) made validating fandisk_large 25% slower when this test still used it.
 constexpr std::ptrdiff_t kCutoff = 2000;
 
 detail::FloatBox float_box_of(const TriangleMesh& m, std::uint32_t t) {
@@ -286,20 +286,6 @@ class PairTest {
   std::vector<std::uint8_t> disjoint_angles_;  // per vertex: disjoint_flat_angles()
 };
 
-// Parts of the grid's runs for threads to claim one by one, in about equal shares of the work
-// (the pairs a run can compare). Each pair is in one run, so the pairs found are the same for any
-// number of parts; a thread that starts early (the set-up's, beside a topology check) takes more of
-// them.
-std::vector<std::size_t> part_bounds(const detail::BoxGrid& grid, std::size_t n) {
-  std::vector<double> work(grid.runs() + 1, 0);
-  for (std::size_t r = 0; r < grid.runs(); ++r) work[r + 1] = work[r] + double(grid.run_size(r)) * double(grid.run_size(r) + 1);
-  std::vector<std::size_t> bounds{0};
-  for (std::size_t k = 1; k < n; ++k)
-    bounds.push_back(std::size_t(std::lower_bound(work.begin(), work.end(), double(k) / double(n) * work.back()) - work.begin()));
-  bounds.push_back(grid.runs());
-  for (auto& b : bounds) b = std::min(b, grid.runs());
-  return bounds;
-}
 }  // namespace
 
 using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
@@ -387,7 +373,7 @@ struct SelfIntersectionTest::State {
     // Where the grid does not hold the boxes apart, CGAL's box intersection finds the pairs, on one
     // thread (its running time does not depend on how the boxes crowd).
     by_cgal = !grid.worth_it();
-    if (part_count > 0) bounds = by_cgal ? std::vector<std::size_t>{0, 0} : part_bounds(grid, part_count);
+    if (part_count > 0) bounds = by_cgal ? std::vector<std::size_t>{0, 0} : grid.part_bounds(part_count);
     found.resize(bounds.empty() ? 0 : bounds.size() - 1);
     errors.resize(found.size());
   }

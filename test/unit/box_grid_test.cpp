@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <utility>
 #include <vector>
@@ -72,6 +73,22 @@ TEST(BoxGrid, FindsEveryPairOfMeetingBoxesOnce) {
     for (std::size_t b = 0; b < wanted.size(); b += 7) wanted[b] = 1;
     EXPECT_EQ(grid_pairs(grid, &wanted), every_pair(boxes, &wanted)) << "seed " << seed << ", wanted";
   }
+}
+
+// The parts that threads claim cover every run once, in order, for any number of parts.
+TEST(BoxGrid, PartsCoverEveryRunOnce) {
+  const auto boxes = lattice_boxes(3000, 5);
+  const BoxGrid grid(boxes);
+  for (const std::size_t n : {1u, 2u, 3u, 16u, 1000u, 100000u}) {
+    const auto bounds = grid.part_bounds(n);
+    ASSERT_EQ(bounds.size(), n + 1);
+    EXPECT_EQ(bounds.front(), 0u);
+    EXPECT_EQ(bounds.back(), grid.runs()) << n << " parts";
+    EXPECT_TRUE(std::is_sorted(bounds.begin(), bounds.end())) << n << " parts";
+  }
+  const auto two = grid.part_bounds(2);
+  EXPECT_GT(two[1], 0u);  // the work is shared, not all in one part
+  EXPECT_LT(two[1], grid.runs());
 }
 
 // Small boxes crowded into a few cubes by a few boxes across a model 1,000 times their size: the
