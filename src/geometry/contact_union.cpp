@@ -7,6 +7,8 @@
 #include "geometry/cgal_mesh.hpp"
 #include "geometry/disjoint_sets.hpp"
 
+#include <cutcell/parallel.hpp>
+
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/box_intersection_d.h>
@@ -45,6 +47,195 @@ using H = ExactMesh::Halfedge_index;
 using F = ExactMesh::Face_index;
 using E = ExactMesh::Edge_index;
 using OnOther = ExactMesh::Property_map<E, bool>;  // the edges on the other mesh's surface
+
+constexpr std::uint8_t kFar = 0xff;  // a face in no corefinement
+
+CGAL::Bbox_3 face_box(const ExactMesh& m, F f) {
+  const H h = m.halfedge(f);
+  return m.point(m.target(h)).bbox() + m.point(m.target(m.next(h))).bbox() + m.point(m.source(h)).bbox();
+}
+
+// The faces of `m` that may meet the other mesh, by index: those flagged in `given`, or without
+// flags those within the other mesh's box. Boxes only of those: a box of every face of the casting
+// set's 58,000 was 3 MB of fresh pages, a page fault each 4 KiB (10 ms).
+std::vector<std::uint32_t> candidate_faces(const ExactMesh& m, const std::vector<std::uint8_t>* given, const CGAL::Bbox_3& other) {
+  std::vector<std::uint32_t> out;
+  for (const F f : m.faces())
+    if (given ? (*given)[f.idx()] != 0 : CGAL::do_overlap(face_box(m, f), other)) out.push_back(std::uint32_t(f.idx()));
+  return out;
+}
+
+CGAL::Bbox_3 bounds_of(const ExactMesh& m) {
+  CGAL::Bbox_3 all;
+  for (const V v : m.vertices()) all += m.point(v).bbox();
+  return all;
+}
+
+}  // namespace
+
+ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& given, bool one_group) {
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
+  const bool fits = given[0] && given[1] && given[0]->size() == a.num_faces() && given[1]->size() == b.num_faces();
+  const std::array<const ExactMesh*, 2> mesh{&a, &b};
+  std::array<std::vector<std::uint32_t>, 2> faces;
+  if (fits) {
+    for (int i = 0; i < 2; ++i) faces[i] = candidate_faces(*mesh[i], given[i], {});
+  } else {
+    const CGAL::Bbox_3 all_a = bounds_of(a), all_b = bounds_of(b);
+    faces = {candidate_faces(a, nullptr, all_b), candidate_faces(b, nullptr, all_a)};
+  }
+  // The candidates numbered a's first, then b's; the pairs of boxes that meet join their faces.
+  const auto na = std::uint32_t(faces[0].size()), count = std::uint32_t(na + faces[1].size());
+  std::array<std::vector<Box>, 2> boxes;
+  for (int i = 0; i < 2; ++i)
+    for (std::uint32_t k = 0; k < faces[i].size(); ++k) boxes[i].emplace_back(face_box(*mesh[i], F(faces[i][k])), (i ? na : 0) + k);
+  std::vector<std::uint32_t> parent(count);
+  std::iota(parent.begin(), parent.end(), 0u);
+  std::vector<std::uint8_t> paired(count);
+  CGAL::box_intersection_d(boxes[0].begin(), boxes[0].end(), boxes[1].begin(), boxes[1].end(), [&](const Box& x, const Box& y) {
+    paired[x.info()] = paired[y.info()] = 1;
+    join(parent, x.info(), y.info());
+  });
+  // The connected sets of faces, in the order of their first face, with their sizes.
+  std::vector<std::uint32_t> cluster_of(count, UINT32_MAX);
+  std::vector<std::size_t> size;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    if (!paired[k]) continue;
+    std::uint32_t& c = cluster_of[find_root(parent, k)];
+    if (c == UINT32_MAX) c = std::uint32_t(size.size()), size.push_back(0);
+    ++size[c];
+  }
+  // The largest first, each into the group with the fewest faces so far (the lowest on ties).
+  std::vector<std::uint32_t> order(size.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) { return size[x] > size[y]; });
+  ContactGroups out;
+  out.count = one_group ? std::min<std::size_t>(size.size(), 1) : std::min(size.size(), kMaxCorefinements);
+  std::vector<std::size_t> load(out.count);
+  std::vector<std::uint8_t> group_of(size.size());
+  for (const std::uint32_t c : order) {
+    const auto g = std::size_t(std::min_element(load.begin(), load.end()) - load.begin());
+    group_of[c] = std::uint8_t(g), load[g] += size[c];
+  }
+  for (int i = 0; i < 2; ++i) {
+    out.of[i].assign(mesh[i]->num_faces(), kFar);
+    for (std::uint32_t k = 0; k < faces[i].size(); ++k) {
+      const std::uint32_t n = (i ? na : 0) + k;
+      if (paired[n]) out.of[i][faces[i][k]] = group_of[cluster_of[find_root(parent, n)]];
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// The faces of one group of a mesh as a mesh of their own. Its border is made of edges of faces in
+// no group or in another, which the other mesh does not meet: a face of the other that met the
+// edge would have a box meeting both faces', which would then be in one group. A vertex where the
+// group's faces make two fans apart is one vertex with two fans: CGAL's add_face and corefine take
+// it, since no intersection is there (the faces round a point on the other surface are all in one
+// group) and so nothing circulates round it; a copy of it for each fan made CGAL's
+// self-intersection test take the fans for crossing faces (test ContactUnion.NearFacesInTwoFansRoundAVertex).
+struct Part {
+  ExactMesh mesh;
+  std::vector<V> origin;  // per vertex of `mesh` as built: its vertex in the whole mesh
+  OnOther on_other;
+  std::vector<std::pair<V, V>> by_origin;  // (whole vertex, part vertex), sorted: only with other groups
+  V vertex_of(V whole) const {
+    const auto it = std::lower_bound(by_origin.begin(), by_origin.end(), std::pair(whole, V(0)));
+    return it != by_origin.end() && it->first == whole ? it->second : V();
+  }
+};
+
+// One mesh of the two: its faces far from the other (slots 0 .. faces of `whole`, by index; those
+// in a group unused) and those of its corefined parts (the slots after them, part after part),
+// joined into patches that no edge on the other mesh's surface crosses.
+struct Operand {
+  const ExactMesh& whole;
+  const std::vector<std::uint8_t>& group;  // per face of `whole`
+  std::vector<Part> parts;                 // per group
+  std::vector<std::uint32_t> first_slot;   // per part
+  std::vector<std::uint32_t> parent;       // per slot, for the patches
+
+  bool far(F f) const { return group[f.idx()] == kFar; }
+  std::uint32_t slot(std::size_t part, F f) const { return first_slot[part] + std::uint32_t(f.idx()); }
+};
+
+// The parts of `o`, one a group; false where a face cannot be added (the whole mesh is not a
+// manifold there).
+bool build_parts(Operand& o, std::size_t groups) {
+  const ExactMesh& m = o.whole;
+  std::vector<std::vector<F>> faces(groups);
+  for (const F f : m.faces())
+    if (!o.far(f)) faces[o.group[f.idx()]].push_back(f);
+  o.parts.resize(groups);
+  std::vector<V> in_part(m.num_vertices());  // per vertex of a face of the part: its vertex there
+  for (std::size_t g = 0; g < groups; ++g) {
+    Part& part = o.parts[g];
+    const auto vertex = [&](V v) {
+      if (in_part[v.idx()] == V()) in_part[v.idx()] = part.mesh.add_vertex(m.point(v)), part.origin.push_back(v);
+      return in_part[v.idx()];
+    };
+    for (const F f : faces[g]) {
+      const H h = m.halfedge(f);
+      const V x = vertex(m.target(h)), y = vertex(m.target(m.next(h))), z = vertex(m.source(h));
+      if (part.mesh.add_face(x, y, z) == ExactMesh::null_face()) return false;
+    }
+    part.on_other = part.mesh.add_property_map<E, bool>("e:on_other", false).first;
+    for (const V v : part.origin) {
+      if (groups > 1) part.by_origin.emplace_back(v, in_part[v.idx()]);
+      in_part[v.idx()] = V();
+    }
+    std::sort(part.by_origin.begin(), part.by_origin.end());
+  }
+  return true;
+}
+
+// Joins the faces of `o` into patches; false where a part's border does not match the whole.
+bool join_patches(Operand& o) {
+  const ExactMesh& w = o.whole;
+  o.first_slot.clear();
+  auto slots = std::uint32_t(w.num_faces());
+  for (const Part& part : o.parts) o.first_slot.push_back(slots), slots += std::uint32_t(part.mesh.num_faces());
+  o.parent.resize(slots);
+  std::iota(o.parent.begin(), o.parent.end(), 0u);
+  for (const H h : w.halfedges()) {
+    const H r = w.opposite(h);
+    if (h < r && o.far(w.face(h)) && o.far(w.face(r))) join(o.parent, w.face(h).idx(), w.face(r).idx());
+  }
+  for (std::size_t k = 0; k < o.parts.size(); ++k) {
+    const Part& part = o.parts[k];
+    const ExactMesh& p = part.mesh;
+    for (const E e : p.edges()) {
+      const H h = p.halfedge(e), r = p.opposite(h);
+      if (p.is_border(h) || p.is_border(r)) {
+        const H border = p.is_border(h) ? h : r;
+        if (std::max(p.source(border).idx(), p.target(border).idx()) >= part.origin.size()) return false;
+        const V s = part.origin[p.source(border).idx()], t = part.origin[p.target(border).idx()];
+        const auto [across, found] = CGAL::halfedge(s, t, w);
+        if (!found) return false;
+        const std::uint32_t inside = o.slot(k, p.face(p.opposite(border)));
+        const F beyond = w.face(across);
+        if (o.far(beyond)) {
+          join(o.parent, std::uint32_t(beyond.idx()), inside);
+          continue;
+        }
+        // A face of another group: the same edge there, which neither corefinement split.
+        const std::size_t g = o.group[beyond.idx()];
+        if (g == k) return false;
+        const Part& there = o.parts[g];
+        const V ps = there.vertex_of(s), pt = there.vertex_of(t);
+        if (ps == V() || pt == V()) return false;
+        const auto [k2, found2] = CGAL::halfedge(ps, pt, there.mesh);
+        if (!found2 || there.mesh.is_border(k2)) return false;
+        join(o.parent, o.slot(g, there.mesh.face(k2)), inside);
+      } else if (!part.on_other[e]) {
+        join(o.parent, o.slot(k, p.face(h)), o.slot(k, p.face(r)));
+      }
+    }
+  }
+  return true;
+}
 
 // Per vertex of each part on the other's surface, its intersection node: CGAL numbers the nodes
 // for both meshes at once, so a node's two vertices are one point without comparing points
@@ -86,96 +277,17 @@ struct NodeVisitor : PMP::Corefinement::Default_visitor<ExactMesh> {
   }
 };
 
-// Per face (by index) of `a` and of `b`: 1 where its box meets the box of a face of the other
-// (what a corefinement may cut).
-std::array<std::vector<std::uint8_t>, 2> faces_near_each_other(const ExactMesh& a, const ExactMesh& b) {
-  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
-  const auto bounds_of = [](const ExactMesh& m) {
-    CGAL::Bbox_3 all;
-    for (const V v : m.vertices()) all += m.point(v).bbox();
-    return all;
-  };
-  // Boxes only of the faces within the other mesh's box: a box of every face of the casting set's
-  // 58,000 was 3 MB of fresh pages, a page fault each 4 KiB (10 ms).
-  const auto boxes_within = [](const ExactMesh& m, const CGAL::Bbox_3& other) {
-    std::vector<Box> out;
-    for (const F f : m.faces()) {
-      const H h = m.halfedge(f);
-      const CGAL::Bbox_3 box = m.point(m.target(h)).bbox() + m.point(m.target(m.next(h))).bbox() + m.point(m.source(h)).bbox();
-      if (CGAL::do_overlap(box, other)) out.emplace_back(box, std::uint32_t(f.idx()));
-    }
-    return out;
-  };
-  const CGAL::Bbox_3 all_a = bounds_of(a), all_b = bounds_of(b);
-  std::vector<Box> boxes_a = boxes_within(a, all_b), boxes_b = boxes_within(b, all_a);
-  std::array<std::vector<std::uint8_t>, 2> near{std::vector<std::uint8_t>(a.num_faces()), std::vector<std::uint8_t>(b.num_faces())};
-  CGAL::box_intersection_d(boxes_a.begin(), boxes_a.end(), boxes_b.begin(), boxes_b.end(),
-                           [&](const Box& x, const Box& y) { near[0][x.info()] = near[1][y.info()] = 1; });
-  return near;
-}
-
-// The flagged faces of a mesh as a mesh of their own. Its border is made of edges of unflagged
-// faces, which the other mesh does not meet. A vertex where flagged faces make two fans apart is
-// one vertex with two fans: CGAL's add_face and corefine take it, since no intersection is there
-// (the faces round a point on the other surface are all flagged) and so nothing circulates round
-// it; a copy of it for each fan made CGAL's self-intersection test take the fans for crossing
-// faces (test ContactUnion.NearFacesInTwoFansRoundAVertex).
-struct Part {
-  ExactMesh mesh;
-  std::vector<V> origin;  // per vertex of `mesh` as built: its vertex in the whole mesh
-};
-
-std::optional<Part> part_of(const ExactMesh& m, const std::vector<std::uint8_t>& flagged) {
-  Part part;
-  std::vector<V> in_part(m.num_vertices());  // per vertex of a flagged face: its vertex in the part
-  const auto vertex = [&](V v) {
-    if (in_part[v.idx()] == V()) in_part[v.idx()] = part.mesh.add_vertex(m.point(v)), part.origin.push_back(v);
-    return in_part[v.idx()];
-  };
-  for (const F f : m.faces()) {
-    if (!flagged[f.idx()]) continue;
-    const H h = m.halfedge(f);
-    const V a = vertex(m.target(h)), b = vertex(m.target(m.next(h))), c = vertex(m.source(h));
-    if (part.mesh.add_face(a, b, c) == ExactMesh::null_face()) return std::nullopt;
-  }
-  return part;
-}
-
-// One mesh of the two: its faces far from the other (slots 0 .. faces of `whole`, by index; the
-// near ones unused) and those of its corefined part (the slots after them), joined into patches
-// that no edge on the other mesh's surface crosses.
-struct Operand {
-  const ExactMesh& whole;
-  const std::vector<std::uint8_t>& near;
-  Part& part;
-  OnOther on_other;
-  std::vector<std::uint32_t> parent;  // per slot, for the patches
-
-  std::uint32_t slot(F part_face) const { return std::uint32_t(whole.num_faces() + part_face.idx()); }
-};
-
-// Joins the faces of `o` into patches; false where the part's border does not match the whole.
-bool join_patches(Operand& o) {
-  const ExactMesh &w = o.whole, &p = o.part.mesh;
-  o.parent.resize(w.num_faces() + p.num_faces());
-  std::iota(o.parent.begin(), o.parent.end(), 0u);
-  for (const H h : w.halfedges()) {
-    const H r = w.opposite(h);
-    if (h < r && !o.near[w.face(h).idx()] && !o.near[w.face(r).idx()]) join(o.parent, w.face(h).idx(), w.face(r).idx());
-  }
-  for (const E e : p.edges()) {
-    const H h = p.halfedge(e), r = p.opposite(h);
-    if (p.is_border(h) || p.is_border(r)) {
-      const H border = p.is_border(h) ? h : r;
-      if (std::max(p.source(border).idx(), p.target(border).idx()) >= o.part.origin.size()) return false;
-      const auto [k, found] = CGAL::halfedge(o.part.origin[p.source(border).idx()], o.part.origin[p.target(border).idx()], w);
-      if (!found || o.near[w.face(k).idx()]) return false;
-      join(o.parent, w.face(k).idx(), o.slot(p.face(p.opposite(border))));
-    } else if (!o.on_other[e]) {
-      join(o.parent, o.slot(p.face(h)), o.slot(p.face(r)));
-    }
-  }
-  return true;
+// Corefines the parts of group g of both operands; their nodes.
+NodeMaps corefine_group(Operand& oa, Operand& ob, std::size_t g, bool check_self_intersections) {
+  Part &pa = oa.parts[g], &pb = ob.parts[g];
+  Nodes nodes;
+  nodes.mesh = {&pa.mesh, &pb.mesh};
+  NodeVisitor visitor;
+  visitor.nodes = &nodes;
+  PMP::corefine(pa.mesh, pb.mesh,
+                CGAL::parameters::edge_is_constrained_map(pa.on_other).throw_on_self_intersection(check_self_intersections).visitor(visitor),
+                CGAL::parameters::edge_is_constrained_map(pb.on_other));
+  return node_maps(nodes);
 }
 
 // Per slot of `o`, the side of the other mesh's volume its patch lies on: from one edge of the
@@ -184,24 +296,26 @@ bool join_patches(Operand& o) {
 // of a patch tells the same (its faces meet the other surface at its edges only), and the exact
 // predicates at an edge where the other's two faces are coplanar (a face split by the
 // intersection) cost exact points.
-std::optional<std::vector<Side>> sides_of_patches(Operand& o, const Operand& other, std::size_t self, const NodeMaps& maps) {
+std::optional<std::vector<Side>> sides_of_patches(Operand& o, const Operand& other, std::size_t self, const std::vector<NodeMaps>& maps) {
   std::vector<Side> side(o.parent.size(), Side::unknown);
-  const ExactMesh &p = o.part.mesh, &q = other.part.mesh;
-  const auto other_vertex = [&](V v) {
-    const std::size_t node = maps.node_of[self][v.idx()];
-    return node == kNoNode ? V() : maps.vertex_of[1 - self][node];
-  };
-  for (const E e : p.edges()) {
-    if (!o.on_other[e]) continue;
-    for (const H h : {p.halfedge(e), p.opposite(p.halfedge(e))}) {
-      Side& patch = side[find_root(o.parent, o.slot(p.face(h)))];
-      if (patch != Side::unknown) continue;
-      const V s = other_vertex(p.source(h)), t = other_vertex(p.target(h));
-      if (s == V() || t == V()) return std::nullopt;
-      const auto [k, found] = CGAL::halfedge(s, t, q);
-      if (!found || q.is_border(k) || q.is_border(q.opposite(k))) return std::nullopt;
-      patch = side_at_edge(p.point(p.source(h)), p.point(p.target(h)), p.point(p.target(p.next(h))), q.point(q.target(q.next(k))),
-                           q.point(q.target(q.next(q.opposite(k)))));
+  for (std::size_t g = 0; g < o.parts.size(); ++g) {
+    const ExactMesh &p = o.parts[g].mesh, &q = other.parts[g].mesh;
+    const auto other_vertex = [&](V v) {
+      const std::size_t node = maps[g].node_of[self][v.idx()];
+      return node == kNoNode ? V() : maps[g].vertex_of[1 - self][node];
+    };
+    for (const E e : p.edges()) {
+      if (!o.parts[g].on_other[e]) continue;
+      for (const H h : {p.halfedge(e), p.opposite(p.halfedge(e))}) {
+        Side& patch = side[find_root(o.parent, o.slot(g, p.face(h)))];
+        if (patch != Side::unknown) continue;
+        const V s = other_vertex(p.source(h)), t = other_vertex(p.target(h));
+        if (s == V() || t == V()) return std::nullopt;
+        const auto [k, found] = CGAL::halfedge(s, t, q);
+        if (!found || q.is_border(k) || q.is_border(q.opposite(k))) return std::nullopt;
+        patch = side_at_edge(p.point(p.source(h)), p.point(p.target(h)), p.point(p.target(p.next(h))), q.point(q.target(q.next(k))),
+                             q.point(q.target(q.next(q.opposite(k)))));
+      }
     }
   }
   // Patches without such an edge: a body held by the other, or apart from it.
@@ -217,47 +331,78 @@ std::optional<std::vector<Side>> sides_of_patches(Operand& o, const Operand& oth
     return where != CGAL::ON_BOUNDARY;
   };
   for (const F f : o.whole.faces())
-    if (!o.near[f.idx()] && !test(o.whole, f, side[find_root(o.parent, f.idx())])) return std::nullopt;
-  for (const F f : p.faces())
-    if (!test(p, f, side[find_root(o.parent, o.slot(f))])) return std::nullopt;
+    if (o.far(f) && !test(o.whole, f, side[find_root(o.parent, f.idx())])) return std::nullopt;
+  for (std::size_t g = 0; g < o.parts.size(); ++g)
+    for (const F f : o.parts[g].mesh.faces())
+      if (!test(o.parts[g].mesh, f, side[find_root(o.parent, o.slot(g, f))])) return std::nullopt;
   for (std::size_t n = 0; n < side.size(); ++n) side[n] = side[find_root(o.parent, std::uint32_t(n))];
   return side;
 }
 
 // The kept faces of both operands on one numbering of vertices: first those of each whole mesh
-// (by index, a's then b's), then the new ones of each part; the two vertices of a node are one.
+// (by index, a's then b's), then the new ones of each part (a's parts, then b's); the two vertices
+// of a node are one.
 struct Soup {
   std::vector<Point> points;
   std::vector<Tri> triangles;
 };
 
-Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector<Side>, 2>& sides, const NodeMaps& maps) {
-  std::array<std::uint32_t, 2> whole_first{}, new_first{};
-  std::uint32_t next = 0;
-  for (int i = 0; i < 2; ++i) whole_first[i] = next, next += std::uint32_t(ops[i]->whole.num_vertices());
-  for (int i = 0; i < 2; ++i) new_first[i] = next, next += std::uint32_t(ops[i]->part.mesh.num_vertices() - ops[i]->part.origin.size());
-  const auto id_in_part = [&](int i, V v) {
-    const Part& part = ops[i]->part;
-    return v.idx() < part.origin.size() ? whole_first[i] + std::uint32_t(part.origin[v.idx()].idx())
-                                        : new_first[i] + std::uint32_t(v.idx() - part.origin.size());
+// The vertex ids of kept_faces: per range, its first id, operand and part (none: the whole mesh).
+struct VertexIds {
+  struct Range {
+    std::uint32_t first;
+    int operand;
+    std::size_t part;
   };
-  std::vector<std::uint32_t> same(next);  // per id: the id it is welded to
-  std::iota(same.begin(), same.end(), 0u);
-  for (std::size_t node = 0; node < maps.vertex_of[0].size(); ++node) {
-    const V va = maps.vertex_of[0][node], vb = maps.vertex_of[1][node];
-    if (va == V() || vb == V()) continue;
-    const std::uint32_t x = id_in_part(0, va), y = id_in_part(1, vb);
-    same[std::max(x, y)] = std::min(x, y);
+  static constexpr std::size_t kWhole = SIZE_MAX;
+  std::vector<Range> ranges;
+  std::array<std::uint32_t, 2> whole_first{};
+  std::array<std::vector<std::uint32_t>, 2> new_first;  // per part
+  std::uint32_t count = 0;
+
+  explicit VertexIds(const std::array<Operand*, 2>& ops) {
+    for (int i = 0; i < 2; ++i) ranges.push_back({count, i, kWhole}), whole_first[i] = count, count += std::uint32_t(ops[i]->whole.num_vertices());
+    for (int i = 0; i < 2; ++i)
+      for (std::size_t k = 0; k < ops[i]->parts.size(); ++k) {
+        const Part& part = ops[i]->parts[k];
+        ranges.push_back({count, i, k}), new_first[i].push_back(count);
+        count += std::uint32_t(part.mesh.num_vertices() - part.origin.size());
+      }
   }
+  std::uint32_t in_part(const Operand& o, int i, std::size_t k, V v) const {
+    const Part& part = o.parts[k];
+    return v.idx() < part.origin.size() ? whole_first[i] + std::uint32_t(part.origin[v.idx()].idx())
+                                        : new_first[i][k] + std::uint32_t(v.idx() - part.origin.size());
+  }
+  const Point& point(const std::array<Operand*, 2>& ops, std::uint32_t id) const {
+    const Range& r = *std::prev(std::upper_bound(ranges.begin(), ranges.end(), id, [](std::uint32_t x, const Range& y) { return x < y.first; }));
+    const Operand& o = *ops[r.operand];
+    if (r.part == kWhole) return o.whole.point(V(id - r.first));
+    const Part& part = o.parts[r.part];
+    return part.mesh.point(V(std::uint32_t(part.origin.size()) + (id - r.first)));
+  }
+};
+
+Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector<Side>, 2>& sides, const std::vector<NodeMaps>& maps) {
+  const VertexIds ids(ops);
+  std::vector<std::uint32_t> same(ids.count);  // per id: the id it is welded to
+  std::iota(same.begin(), same.end(), 0u);
+  for (std::size_t g = 0; g < maps.size(); ++g)
+    for (std::size_t node = 0; node < maps[g].vertex_of[0].size(); ++node) {
+      const V va = maps[g].vertex_of[0][node], vb = maps[g].vertex_of[1][node];
+      if (va == V() || vb == V()) continue;
+      const std::uint32_t x = ids.in_part(*ops[0], 0, g, va), y = ids.in_part(*ops[1], 1, g, vb);
+      same[std::max(x, y)] = std::min(x, y);
+    }
   Soup soup;
-  std::vector<std::uint32_t> index(next, UINT32_MAX);
-  std::vector<std::uint32_t> ids;  // of the used vertices, in the order they are numbered
+  std::vector<std::uint32_t> index(ids.count, UINT32_MAX);
+  std::vector<std::uint32_t> used;  // the ids of the used vertices, in the order they are numbered
   const auto keep = [&](int i, Side s) { return s == Side::outside || (i == 0 && s == Side::on_same); };
   const auto add = [&](const std::array<std::uint32_t, 3>& corner) {
     Tri t{};
     for (int k = 0; k < 3; ++k) {
       std::uint32_t& n = index[same[corner[k]]];
-      if (n == UINT32_MAX) n = std::uint32_t(ids.size()), ids.push_back(same[corner[k]]);
+      if (n == UINT32_MAX) n = std::uint32_t(used.size()), used.push_back(same[corner[k]]);
       t[k] = n;
     }
     soup.triangles.push_back(t);
@@ -265,55 +410,39 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
   for (int i = 0; i < 2; ++i) {
     const Operand& o = *ops[i];
     for (const F f : o.whole.faces()) {
-      if (o.near[f.idx()] || !keep(i, sides[i][f.idx()])) continue;
+      if (!o.far(f) || !keep(i, sides[i][f.idx()])) continue;
       std::array<std::uint32_t, 3> c{};
       int k = 0;
-      for (const V v : CGAL::vertices_around_face(o.whole.halfedge(f), o.whole)) c[k++] = whole_first[i] + std::uint32_t(v.idx());
+      for (const V v : CGAL::vertices_around_face(o.whole.halfedge(f), o.whole)) c[k++] = ids.whole_first[i] + std::uint32_t(v.idx());
       add(c);
     }
-    for (const F f : o.part.mesh.faces()) {
-      if (!keep(i, sides[i][o.slot(f)])) continue;
-      std::array<std::uint32_t, 3> c{};
-      int k = 0;
-      for (const V v : CGAL::vertices_around_face(o.part.mesh.halfedge(f), o.part.mesh)) c[k++] = id_in_part(i, v);
-      add(c);
+    for (std::size_t g = 0; g < o.parts.size(); ++g) {
+      const ExactMesh& p = o.parts[g].mesh;
+      for (const F f : p.faces()) {
+        if (!keep(i, sides[i][o.slot(g, f)])) continue;
+        std::array<std::uint32_t, 3> c{};
+        int k = 0;
+        for (const V v : CGAL::vertices_around_face(p.halfedge(f), p)) c[k++] = ids.in_part(o, i, g, v);
+        add(c);
+      }
     }
   }
-  const auto point_of = [&](std::uint32_t id) -> const Point& {  // ids run whole a, whole b, new of a, new of b
-    const bool fresh = id >= new_first[0];
-    const auto& first = fresh ? new_first : whole_first;
-    const int i = id >= first[1] ? 1 : 0;
-    const Operand& o = *ops[i];
-    const std::uint32_t k = id - first[i];
-    return fresh ? o.part.mesh.point(V(std::uint32_t(o.part.origin.size()) + k)) : o.whole.point(V(k));
-  };
-  soup.points.reserve(ids.size());
-  for (const std::uint32_t id : ids) soup.points.push_back(point_of(id));
+  soup.points.reserve(used.size());
+  for (const std::uint32_t id : used) soup.points.push_back(ids.point(ops, id));
   return soup;
 }
 
 }  // namespace
 
-std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& given) {
-  const bool fits = given[0] && given[1] && given[0]->size() == a.num_faces() && given[1]->size() == b.num_faces();
-  std::array<std::vector<std::uint8_t>, 2> found;
-  if (!fits) found = faces_near_each_other(a, b);
-  const std::vector<std::uint8_t>& near_a = fits ? *given[0] : found[0];
-  const std::vector<std::uint8_t>& near_b = fits ? *given[1] : found[1];
-  auto part_a = part_of(a, near_a);
-  auto part_b = part_of(b, near_b);
-  if (!part_a || !part_b) return std::nullopt;
-  Operand oa{a, near_a, *part_a, part_a->mesh.add_property_map<E, bool>("e:on_other", false).first, {}};
-  Operand ob{b, near_b, *part_b, part_b->mesh.add_property_map<E, bool>("e:on_other", false).first, {}};
-  Nodes nodes;
-  nodes.mesh = {&part_a->mesh, &part_b->mesh};
-  NodeVisitor visitor;
-  visitor.nodes = &nodes;
-  PMP::corefine(part_a->mesh, part_b->mesh,
-                CGAL::parameters::edge_is_constrained_map(oa.on_other).throw_on_self_intersection(check_self_intersections).visitor(visitor),
-                CGAL::parameters::edge_is_constrained_map(ob.on_other));
+std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near,
+                                            Threads threads) {
+  // CGAL's self-intersection test sees the faces of one corefinement only: one group then.
+  const ContactGroups groups = contact_groups(a, b, near, check_self_intersections);
+  Operand oa{a, groups.of[0], {}, {}, {}}, ob{b, groups.of[1], {}, {}, {}};
+  if (!build_parts(oa, groups.count) || !build_parts(ob, groups.count)) return std::nullopt;
+  std::vector<NodeMaps> maps(groups.count);
+  parallel_for(groups.count, threads, [&](std::size_t g) { maps[g] = corefine_group(oa, ob, g, check_self_intersections); });
   if (!join_patches(oa) || !join_patches(ob)) return std::nullopt;
-  const NodeMaps maps = node_maps(nodes);
   auto side_a = sides_of_patches(oa, ob, 0, maps);
   auto side_b = side_a ? sides_of_patches(ob, oa, 1, maps) : std::nullopt;
   if (!side_b) return std::nullopt;

@@ -4,6 +4,8 @@
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <cutcell/threads.hpp>
+
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -15,22 +17,39 @@ using ExactKernel = CGAL::Exact_predicates_exact_constructions_kernel;
 using ExactPoint = ExactKernel::Point_3;
 using ExactMesh = CGAL::Surface_mesh<ExactPoint>;
 
+using NearFaces = std::array<const std::vector<std::uint8_t>*, 2>;
+
+// The faces of `a` and of `b` that the union corefines, in groups that corefine apart: the faces
+// whose boxes meet a box of the other mesh's faces, connected through such pairs, are one cluster
+// (no intersection of one cluster's faces lies on another's), and the clusters are shared out to
+// at most kMaxCorefinements groups, the largest first, each to the group with the fewest faces so
+// far. The groups depend on the meshes only, not on the threads. `near` (where given and of the
+// meshes' sizes): flags per face of `a` and of `b` holding at least those faces (surface_contacts'
+// flags for meshes of input bodies), the only ones whose boxes are then compared. `one_group`: all
+// clusters in one group.
+constexpr std::size_t kMaxCorefinements = 8;
+struct ContactGroups {
+  std::array<std::vector<std::uint8_t>, 2> of;  // per face of a and of b (by index): its group, or 0xff
+  std::size_t count = 0;
+};
+ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& near, bool one_group);
+
 // The union of `a` and `b` (each closed, oriented, a 2-manifold without pinched vertices, free of
-// self-intersections where it is near the other): the faces whose boxes meet a box of the other
-// mesh's faces are corefined by CGAL, each patch between intersection edges is classified by
-// exact predicates at one of its intersection edges (or by CGAL's side test of the other mesh
-// where it has none), and the faces far from the other mesh are kept or dropped with the patch
-// they belong to. CGAL's corefine_and_compute_union also filters the boxes of every face and
-// edge of both meshes and builds its output from all their faces (about 35 of its 145 ms on the
-// casting set); this does that work for the faces near the contact only.
+// self-intersections where it is near the other): each group of contact_groups() is corefined by
+// CGAL, the groups side by side on `threads` (the casting set's contact is two clusters: the
+// plate's top with the bosses and ribs, the plate's side and the runner with the gates and the
+// sprue); each patch between intersection edges is classified by exact predicates at one of its
+// intersection edges (or by CGAL's side test of the other mesh where it has none), and the faces
+// far from the other mesh are kept or dropped with the patch they belong to. CGAL's
+// corefine_and_compute_union also filters the boxes of every face and edge of both meshes and
+// builds its output from all their faces (about 35 of its 145 ms on the casting set); this does
+// that work for the faces near the contact only, and on one thread.
 // None where the result would not be a closed 2-manifold (bodies touching along an edge or at a
 // point, a patch whose edges disagree): the caller then asks CGAL's union, which decides.
-// `check_self_intersections`: CGAL tests the faces it corefines and throws. `near`, where given:
-// per face of `a` and of `b` (by index), flags that hold at least the faces whose boxes meet a
-// face box of the other (surface_contacts' flags for meshes of input bodies), so that they need
-// not be found again (10 ms on the casting set: the boxes of 58,000 lazy points' faces).
-using NearFaces = std::array<const std::vector<std::uint8_t>*, 2>;
-std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near = {});
+// `check_self_intersections`: CGAL tests the faces it corefines and throws; they are then one
+// group, since its test sees the faces of one corefinement only.
+std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near = {},
+                                            Threads threads = 1);
 
 // Where a face lies against the other mesh's volume: on_* on a face of it, facing its way or not.
 enum class Side : std::uint8_t { unknown, outside, inside, on_same, on_opposite };

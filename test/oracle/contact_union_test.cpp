@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <string>
 #include <vector>
@@ -44,21 +45,57 @@ std::vector<std::array<Vec3, 3>> rounded_faces(const ExactMesh& m) {
   return out;
 }
 
-// `a` and `b` united both ways; `same_triangles`: the triangulations must agree too (they do
-// where no split face has four cocircular points, whose Delaunay triangulation depends on the
-// order CGAL meets them in).
-void expect_same_as_cgal(const TriangleMesh& a, const TriangleMesh& b, bool same_triangles = true) {
+// Every pair of a face of `a` and a face of `b` whose boxes meet is in one group, and every face of
+// a group is in such a pair (brute force over all pairs of faces). Returns the number of groups.
+std::size_t expect_groups_hold_every_meeting_pair(const ExactMesh& a, const ExactMesh& b, const detail::ContactGroups& groups) {
+  const auto boxes = [](const ExactMesh& m) {
+    std::vector<CGAL::Bbox_3> out;
+    for (auto f : m.faces()) {
+      CGAL::Bbox_3 box;
+      for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) box += m.point(v).bbox();
+      out.push_back(box);
+    }
+    return out;
+  };
+  const auto ba = boxes(a), bb = boxes(b);
+  std::array<std::vector<bool>, 2> paired{std::vector<bool>(ba.size()), std::vector<bool>(bb.size())};
+  for (std::size_t i = 0; i < ba.size(); ++i)
+    for (std::size_t j = 0; j < bb.size(); ++j)
+      if (CGAL::do_overlap(ba[i], bb[j])) {
+        paired[0][i] = paired[1][j] = true;
+        EXPECT_TRUE(groups.of[0][i] != 0xff && groups.of[0][i] == groups.of[1][j]) << "faces " << i << " and " << j << " meet in groups "
+                                                                                    << int(groups.of[0][i]) << " and " << int(groups.of[1][j]);
+      }
+  for (int m = 0; m < 2; ++m)
+    for (std::size_t f = 0; f < paired[m].size(); ++f) {
+      EXPECT_EQ(groups.of[m][f] != 0xff, paired[m][f]) << "mesh " << m << ", face " << f;
+      if (groups.of[m][f] != 0xff) EXPECT_LT(groups.of[m][f], groups.count);
+    }
+  return groups.count;
+}
+
+// Where the triangulations must agree too: they do where no split face has four cocircular points,
+// whose Delaunay triangulation depends on the order CGAL meets them in, which the groups change.
+enum class Triangles { same, same_in_one_corefinement, any };
+
+// `a` and `b` united, as one corefinement (with CGAL's self-intersection test) and as the contact's
+// groups corefined on two threads.
+void expect_same_as_cgal(const TriangleMesh& a, const TriangleMesh& b, Triangles triangles = Triangles::same) {
   const ExactMesh ea = exact(a), eb = exact(b);
-  const auto near_contact = detail::union_near_contact(ea, eb, true);
-  ASSERT_TRUE(near_contact) << "the union near the contact refused a union CGAL can make";
   ExactMesh ca = ea, cb = eb, whole;
   ASSERT_TRUE(PMP::corefine_and_compute_union(ca, cb, whole));
-  EXPECT_TRUE(CGAL::is_valid_polygon_mesh(*near_contact));
-  EXPECT_TRUE(CGAL::is_closed(*near_contact));
-  EXPECT_FALSE(PMP::does_self_intersect(*near_contact));
-  EXPECT_TRUE(PMP::volume(*near_contact) == PMP::volume(whole)) << CGAL::to_double(PMP::volume(*near_contact)) << " vs "
-                                                                << CGAL::to_double(PMP::volume(whole));
-  if (same_triangles) EXPECT_EQ(rounded_faces(*near_contact), rounded_faces(whole));
+  for (const bool one_corefinement : {true, false}) {
+    SCOPED_TRACE(one_corefinement ? "one corefinement" : "groups apart");
+    const auto near_contact = detail::union_near_contact(ea, eb, one_corefinement, {}, 2);
+    ASSERT_TRUE(near_contact) << "the union near the contact refused a union CGAL can make";
+    EXPECT_TRUE(CGAL::is_valid_polygon_mesh(*near_contact));
+    EXPECT_TRUE(CGAL::is_closed(*near_contact));
+    EXPECT_FALSE(PMP::does_self_intersect(*near_contact));
+    EXPECT_TRUE(PMP::volume(*near_contact) == PMP::volume(whole)) << CGAL::to_double(PMP::volume(*near_contact)) << " vs "
+                                                                  << CGAL::to_double(PMP::volume(whole));
+    if (triangles == Triangles::same || (triangles == Triangles::same_in_one_corefinement && one_corefinement))
+      EXPECT_EQ(rounded_faces(*near_contact), rounded_faces(whole));
+  }
 }
 
 // The prism over a counter-clockwise triangle of the xy plane, from z0 to z1.
@@ -131,27 +168,28 @@ TEST(ContactUnion, TorusAndSphere) {
 // there the other's two faces make a convex edge, not a split face's flat one.
 TEST(ContactUnion, FaceThroughEdges) {
   const TriangleMesh wedge = prism({{{-0.5, -0.5}, {1.5, -0.5}, {1.5, 1.5}}}, -0.5, 1.5);
-  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), wedge, false);
-  expect_same_as_cgal(wedge, box({0, 0, 0}, {1, 1, 1}), false);
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), wedge, Triangles::any);
+  expect_same_as_cgal(wedge, box({0, 0, 0}, {1, 1, 1}), Triangles::any);
 }
 
 // The octahedron's top vertex has near faces in two fans apart (the faces over x, y > 0 and
 // x, y < 0, each with a small box through it). Copies of the vertex, one a fan, made CGAL's
-// self-intersection test throw here.
+// self-intersection test throw here. A box's corner lies on a face (|x| + |y| + |z| = 1), where the
+// fans' two groups triangulate a few tiny faces otherwise than one corefinement.
 TEST(ContactUnion, NearFacesInTwoFansRoundAVertex) {
   const TriangleMesh boxes = merged(box({0.3, 0.3, 0.2}, {0.4, 0.4, 0.45}), box({-0.4, -0.4, 0.2}, {-0.3, -0.3, 0.45}));
-  expect_same_as_cgal(octahedron({0, 0, 0}, 1), boxes);
-  expect_same_as_cgal(boxes, octahedron({0, 0, 0}, 1));
+  expect_same_as_cgal(octahedron({0, 0, 0}, 1), boxes, Triangles::same_in_one_corefinement);
+  expect_same_as_cgal(boxes, octahedron({0, 0, 0}, 1), Triangles::same_in_one_corefinement);
 }
 
 // Faces on the same planes, facing the same way: one copy of the common part stays.
 TEST(ContactUnion, CoplanarFacesFacingTheSameWay) {
-  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.25, 0}, {1.5, 0.75, 1}), false);
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.25, 0}, {1.5, 0.75, 1}), Triangles::any);
 }
 
 // Faces on one plane facing each other (bodies touching over a face): both copies go.
 TEST(ContactUnion, FacesAgainstEachOther) {
-  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), box({1, 0.25, 0.25}, {2, 0.75, 0.75}), false);
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), box({1, 0.25, 0.25}, {2, 0.75, 0.75}), Triangles::any);
 }
 
 // A body of `a` inside `b` without touching it (classified by CGAL's side test) beside one that
@@ -189,6 +227,39 @@ TEST(ContactUnion, CastingSet) {
     m = merged(m, b.mesh);
   }
   expect_same_as_cgal(holder, held);
+  // Two groups: the plate's top with the bosses and the ribs; its side and the runner with the
+  // gates and the sprue.
+  const ExactMesh a = exact(holder), b = exact(held);
+  EXPECT_EQ(expect_groups_hold_every_meeting_pair(a, b, detail::contact_groups(a, b, {}, false)), 2u);
+  EXPECT_EQ(detail::contact_groups(a, b, {}, true).count, 1u);
+}
+
+// Spheres on a torus's ring, each its own cluster, some of them with faces next to another's:
+// more clusters than corefinements (shared out by their sizes), borders between groups.
+TEST(ContactUnion, ManyClustersRoundATorus) {
+  const TriangleMesh ring = torus({0, 0, 0}, 2, 0.6, 12, 40);
+  TriangleMesh spheres;
+  for (int k = 0; k < 11; ++k) {
+    const double angle = 2 * M_PI * k / 11 + 0.05;
+    spheres = merged(spheres, uv_sphere({2 * std::cos(angle), 2 * std::sin(angle), 0.55}, 0.25 + 0.01 * k, 6, 12));
+  }
+  const ExactMesh a = exact(ring), b = exact(spheres);
+  const auto groups = detail::contact_groups(a, b, {}, false);
+  EXPECT_EQ(expect_groups_hold_every_meeting_pair(a, b, groups), detail::kMaxCorefinements);
+  // Flags given: only the flagged faces are compared (a superset of the pairs' faces is enough).
+  std::vector<std::uint8_t> all_a(a.num_faces(), 1), all_b(b.num_faces(), 1);
+  EXPECT_EQ(detail::contact_groups(a, b, {&all_a, &all_b}, false).of, groups.of);
+  expect_same_as_cgal(ring, spheres);
+  expect_same_as_cgal(spheres, ring);
+}
+
+// Two boxes through one face of a third, on either side of its diagonal: the face's triangles'
+// boxes are the whole face's, so both boxes are one cluster with it.
+TEST(ContactUnion, BoxesOfAFaceMakeOneCluster) {
+  const TriangleMesh two = merged(box({0.2, 0.1, 0.8}, {0.3, 0.2, 1.2}), box({0.7, 0.8, 0.8}, {0.8, 0.9, 1.2}));
+  const ExactMesh a = exact(box({0, 0, 0}, {1, 1, 1})), b = exact(two);
+  EXPECT_EQ(expect_groups_hold_every_meeting_pair(a, b, detail::contact_groups(a, b, {}, false)), 1u);
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), two);
 }
 
 }  // namespace
