@@ -48,8 +48,6 @@ using F = ExactMesh::Face_index;
 using E = ExactMesh::Edge_index;
 using OnOther = ExactMesh::Property_map<E, bool>;  // the edges on the other mesh's surface
 
-constexpr std::uint8_t kFar = 0xff;  // a face in no corefinement
-
 CGAL::Bbox_3 face_box(const ExactMesh& m, F f) {
   const H h = m.halfedge(f);
   return m.point(m.target(h)).bbox() + m.point(m.target(m.next(h))).bbox() + m.point(m.source(h)).bbox();
@@ -118,7 +116,7 @@ ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearF
     group_of[c] = std::uint8_t(g), load[g] += size[c];
   }
   for (int i = 0; i < 2; ++i) {
-    out.of[i].assign(mesh[i]->num_faces(), kFar);
+    out.of[i].assign(mesh[i]->num_faces(), kNoGroup);
     for (std::uint32_t k = 0; k < faces[i].size(); ++k) {
       const std::uint32_t n = (i ? na : 0) + k;
       if (paired[n]) out.of[i][faces[i][k]] = group_of[cluster_of[find_root(parent, n)]];
@@ -157,7 +155,7 @@ struct Operand {
   std::vector<std::uint32_t> first_slot;   // per part
   std::vector<std::uint32_t> parent;       // per slot, for the patches
 
-  bool far(F f) const { return group[f.idx()] == kFar; }
+  bool far(F f) const { return group[f.idx()] == kNoGroup; }
   std::uint32_t slot(std::size_t part, F f) const { return first_slot[part] + std::uint32_t(f.idx()); }
 };
 

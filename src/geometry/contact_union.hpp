@@ -26,10 +26,12 @@ using NearFaces = std::array<const std::vector<std::uint8_t>*, 2>;
 // far. The groups depend on the meshes only, not on the threads. `near` (where given and of the
 // meshes' sizes): flags per face of `a` and of `b` holding at least those faces (surface_contacts'
 // flags for meshes of input bodies), the only ones whose boxes are then compared. `one_group`: all
-// clusters in one group.
+// clusters in one group. At most 8 groups: each corefinement has its own set-up, and a model of
+// many small contacts (pins in a plate) would otherwise pay it for each.
 constexpr std::size_t kMaxCorefinements = 8;
+constexpr std::uint8_t kNoGroup = 0xff;  // a face far from the other mesh
 struct ContactGroups {
-  std::array<std::vector<std::uint8_t>, 2> of;  // per face of a and of b (by index): its group, or 0xff
+  std::array<std::vector<std::uint8_t>, 2> of;  // per face of a and of b (by index): its group, or kNoGroup
   std::size_t count = 0;
 };
 ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& near, bool one_group);
@@ -43,7 +45,7 @@ ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearF
 // far from the other mesh are kept or dropped with the patch they belong to. CGAL's
 // corefine_and_compute_union also filters the boxes of every face and edge of both meshes and
 // builds its output from all their faces (about 35 of its 145 ms on the casting set); this does
-// that work for the faces near the contact only, and on one thread.
+// that work for the faces near the contact only.
 // None where the result would not be a closed 2-manifold (bodies touching along an edge or at a
 // point, a patch whose edges disagree): the caller then asks CGAL's union, which decides.
 // `check_self_intersections`: CGAL tests the faces it corefines and throws; they are then one

@@ -63,13 +63,13 @@ std::size_t expect_groups_hold_every_meeting_pair(const ExactMesh& a, const Exac
     for (std::size_t j = 0; j < bb.size(); ++j)
       if (CGAL::do_overlap(ba[i], bb[j])) {
         paired[0][i] = paired[1][j] = true;
-        EXPECT_TRUE(groups.of[0][i] != 0xff && groups.of[0][i] == groups.of[1][j]) << "faces " << i << " and " << j << " meet in groups "
+        EXPECT_TRUE(groups.of[0][i] != detail::kNoGroup && groups.of[0][i] == groups.of[1][j]) << "faces " << i << " and " << j << " meet in groups "
                                                                                     << int(groups.of[0][i]) << " and " << int(groups.of[1][j]);
       }
   for (int m = 0; m < 2; ++m)
     for (std::size_t f = 0; f < paired[m].size(); ++f) {
-      EXPECT_EQ(groups.of[m][f] != 0xff, paired[m][f]) << "mesh " << m << ", face " << f;
-      if (groups.of[m][f] != 0xff) EXPECT_LT(groups.of[m][f], groups.count);
+      EXPECT_EQ(groups.of[m][f] != detail::kNoGroup, paired[m][f]) << "mesh " << m << ", face " << f;
+      if (groups.of[m][f] != detail::kNoGroup) EXPECT_LT(groups.of[m][f], groups.count);
     }
   return groups.count;
 }
