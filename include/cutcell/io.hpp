@@ -72,7 +72,8 @@ class Welder {
   // For readers whose facets index a list of points (OFF, OBJ, PLY), instead of add_facet: each
   // listed point is entered once (a corner by position was a hash probe each: a quarter of reading
   // fandisk_large), and add_facet_of(i, j, k) takes indices into the list. The vertices come in
-  // the order of their first use by a facet, as with add_facet, so the mesh is the same.
+  // the order of their first use by a facet, as with add_facet, so the mesh is the same. The two
+  // ways do not mix (std::logic_error), and list_points comes once, before any facet.
   void list_points(const std::vector<Vec3>& points);
   void add_facet_of(std::uint64_t i, std::uint64_t j, std::uint64_t k);
   TriangleMesh finish(const WarningSink& warn) &&;

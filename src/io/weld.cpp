@@ -1,5 +1,8 @@
 #include <cutcell/io.hpp>
 
+#include <algorithm>
+#include <stdexcept>
+
 namespace cutcell::io {
 
 // A closed mesh has about half as many vertices as facets.
@@ -15,11 +18,15 @@ Vec3 welded_position(Vec3 v) {
 }
 }  // namespace
 
+// The two ways of adding facets number vertices differently (by position here, by listed point
+// there): mixed, a facet's corners would name the wrong vertices.
 void Welder::add_facet(const Vec3& a, const Vec3& b, const Vec3& c) {
+  if (indexed_) throw std::logic_error("Welder::add_facet after list_points: use add_facet_of");
   add_triangle({index_.insert(welded_position(a)), index_.insert(welded_position(b)), index_.insert(welded_position(c))});
 }
 
 void Welder::list_points(const std::vector<Vec3>& points) {
+  if (indexed_ || facets_ > 0) throw std::logic_error("Welder::list_points: once, before any facet");
   indexed_ = true;
   listed_.resize(points.size());
   for (std::size_t p = 0; p < points.size(); ++p) listed_[p] = index_.insert(welded_position(points[p]));
@@ -28,6 +35,10 @@ void Welder::list_points(const std::vector<Vec3>& points) {
 }
 
 void Welder::add_facet_of(std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+  // The readers check their indices against the list and name the file and facet; this only
+  // keeps a reader's bug from writing out of bounds.
+  if (!indexed_) throw std::logic_error("Welder::add_facet_of without list_points");
+  if (std::max({i, j, k}) >= listed_.size()) throw std::logic_error("Welder::add_facet_of: an index past the listed points");
   const auto vertex_of = [&](std::uint64_t p) {
     std::uint32_t& v = vertex_[listed_[p]];
     if (v == PositionTable::kNone) v = std::uint32_t(mesh_.vertices.size()), mesh_.vertices.push_back(index_.key(listed_[p]));

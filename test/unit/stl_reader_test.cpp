@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <thread>
 
 #include <sys/stat.h>
@@ -290,6 +291,30 @@ TEST(Readers, WeldedAsReadIsTheSoupWelded) {
   }
   EXPECT_GT(read, 20u);
   EXPECT_GT(refused, 30u);
+}
+
+// The welder's two ways of adding facets do not mix, and listed points are indexed within the list:
+// a reader's bug is an exception, not facets naming the wrong vertices.
+TEST(Welder, TheTwoWaysDoNotMix) {
+  const std::vector<Vec3> points{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  {
+    io::Welder w("listed", 4);
+    w.list_points(points);
+    w.add_facet_of(0, 2, 1);
+    EXPECT_THROW(w.add_facet({0, 0, 0}, {1, 0, 0}, {0, 0, 1}), std::logic_error);
+    EXPECT_THROW(w.add_facet_of(0, 1, 4), std::logic_error);
+    EXPECT_THROW(w.list_points(points), std::logic_error);
+    w.add_facet_of(0, 1, 3);
+    const TriangleMesh m = std::move(w).finish({});
+    EXPECT_EQ(m.triangles.size(), 2u);
+    EXPECT_EQ(m.vertices.size(), 4u);
+  }
+  {
+    io::Welder w("by position", 4);
+    w.add_facet({0, 0, 0}, {0, 1, 0}, {1, 0, 0});
+    EXPECT_THROW(w.list_points(points), std::logic_error);
+    EXPECT_THROW(w.add_facet_of(0, 1, 2), std::logic_error);
+  }
 }
 
 }  // namespace
