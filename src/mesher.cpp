@@ -350,17 +350,24 @@ std::vector<geometry::BodyCheck> validate_union(std::vector<Body>& bodies, const
 
 // The bodies' self-intersection tests, a body at a time from a shared queue, the largest first: a
 // thread beside the union works through it, and the union's thread joins in when it has to wait
-// for them (nothing left to corefine, or Nef polyhedra ahead), so that neither core idles.
+// for them (nothing left to corefine, or Nef polyhedra ahead), so that neither core idles. While
+// the union's corefinements hold every core (the clusters of a contact side by side), the thread
+// beside waits between the parts of its tests (see CoreClaims): three busy threads on two cores
+// slowed the corefinement that the union waits for.
 class SharedChecks {
  public:
-  explicit SharedChecks(const std::vector<Body>& bodies)
+  SharedChecks(const std::vector<Body>& bodies, int cores)
       : bodies_(bodies), order_(largest_first(all_of(bodies.size()), [&](std::size_t i) { return bodies[i].mesh.triangles.size(); })),
-        crossing_(bodies.size()) {}
-  void work() {
+        crossing_(bodies.size()), claims_(cores) {}
+  // `yield`: waits for a core between the parts of a test (the thread beside the union).
+  void work(bool yield = false) {
+    const std::function<void()> wait = [this] { claims_.wait_for_a_core(); };
     for (std::size_t k; (k = next_.fetch_add(1)) < order_.size();) {
       const std::size_t i = order_[k];
       try {
-        geometry::check_self_intersections(bodies_[i], nullptr, 1);
+        geometry::SelfIntersectionTest test(bodies_[i].mesh, nullptr, 1, geometry::kSelfIntersectionPartsPerThread);
+        test.work(yield ? wait : std::function<void()>());
+        geometry::check_self_intersections(bodies_[i], test);
       } catch (...) {
         crossing_[i] = std::current_exception();
       }
@@ -378,6 +385,8 @@ class SharedChecks {
   }
   // Per body, its error; complete once both threads have stopped working.
   const std::vector<std::exception_ptr>& crossing() const { return crossing_; }
+  // What the union's corefinements claim while they run.
+  CoreClaims& claims() { return claims_; }
 
  private:
   const std::vector<Body>& bodies_;
@@ -387,12 +396,13 @@ class SharedChecks {
   std::size_t done_ = 0;
   std::mutex mutex_;
   std::condition_variable all_done_;
+  CoreClaims claims_;
 };
 
 // Validates several bodies and puts the union of each set that meets in its place. Topology first
-// (the union takes only closed manifold meshes). The union's corefinement runs on one thread: with
-// two and bodies whose boxes meet, the self-intersection tests run beside it on the other, and the
-// union waits for them where it must, helping (see SharedChecks, union_intersecting_bodies). Warnings and errors come as
+// (the union takes only closed manifold meshes). With two threads and bodies whose boxes meet, the
+// self-intersection tests run beside the union on the other, and the union waits for them where it
+// must, helping (see SharedChecks, union_intersecting_bodies). Warnings and errors come as
 // if the tests had run first: the inputs', body by body, then the union's. Casting set: 0.05 s of
 // tests hidden under a 0.2 s corefinement.
 void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& reporter, Threads threads) {
@@ -411,18 +421,18 @@ void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& report
     if (!beside) {
       r.unions = geometry::union_intersecting_bodies(r.bodies, reporter.warning, threads);
     } else {
-      SharedChecks checks(r.bodies);
+      SharedChecks checks(r.bodies, threads.count());
       std::vector<std::string> warnings;
       std::exception_ptr union_error;
       const auto unite = [&] {
         try {
           r.unions = geometry::union_intersecting_bodies(r.bodies, [&](const std::string& w) { warnings.push_back(w); }, threads,
-                                                         [&] { checks.finish(); });
+                                                         [&] { checks.finish(); }, &checks.claims());
         } catch (...) {
           union_error = std::current_exception();
         }
       };
-      run_beside(threads, unite, [&] { checks.work(); });
+      run_beside(threads, unite, [&] { checks.work(true); });
       report_in_order(topology, reporter.warning, [&](std::size_t i) {
         if (const auto& e = checks.crossing()[i]) std::rethrow_exception(e);
       });

@@ -81,4 +81,24 @@ void Threads::run(std::size_t helpers, const std::function<void()>& helper, cons
   own.run(helpers, helper, main);
 }
 
+CoreClaims::Claim::Claim(CoreClaims* claims) : claims_(claims) {
+  if (!claims_) return;
+  std::lock_guard lock(claims_->mutex_);
+  ++claims_->claimed_;
+}
+
+CoreClaims::Claim::~Claim() {
+  if (!claims_) return;
+  {
+    std::lock_guard lock(claims_->mutex_);
+    --claims_->claimed_;
+  }
+  claims_->released_.notify_all();
+}
+
+void CoreClaims::wait_for_a_core() {
+  std::unique_lock lock(mutex_);
+  released_.wait(lock, [&] { return claimed_ < cores_; });
+}
+
 }  // namespace cutcell

@@ -55,7 +55,9 @@ class SelfIntersectionTest {
   ~SelfIntersectionTest();
   SelfIntersectionTest(const SelfIntersectionTest&) = delete;
   SelfIntersectionTest& operator=(const SelfIntersectionTest&) = delete;
-  void work();
+  // Tests parts until none is left; `before_each_part`, where given, is called before each (work
+  // beside more urgent work waits there: see CoreClaims).
+  void work(const std::function<void()>& before_each_part = {});
   // No part is claimed after this (those being tested finish): for a test whose answer is no
   // longer wanted.
   void cancel();
@@ -144,14 +146,16 @@ bool any_boxes_meet(const std::vector<Body>& bodies);
 // rounded to doubles afterwards), keeping the lowest body id; disjoint bodies stay as they are.
 // Whether two bodies' surfaces meet is tested on one thread (surface_contacts), whether one holds
 // the other (for pairs whose surfaces do not meet) on up to `threads`; the corefinements one by
-// one. The bodies must have passed check_topology. With `inputs_checked`, their self-intersection
+// one, or the clusters of one contact side by side (see contact_union.hpp), each claiming a core in
+// `claims` while it runs where given. The bodies must have passed check_topology. With `inputs_checked`, their self-intersection
 // tests may still be running beside the union: it is called (and blocks until they have passed,
 // or throws their error) before the union builds Nef polyhedra, which take no self-intersecting
 // input, and before it replaces `bodies`, which the tests read; meanwhile the triangles near other
 // bodies, which the corefinements cut or compare, are tested first (free_of_crossings_among).
 // Without it, the bodies must have passed those tests.
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
-                                      Threads threads = {}, const std::function<void()>& inputs_checked = {});
+                                      Threads threads = {}, const std::function<void()>& inputs_checked = {},
+                                      CoreClaims* claims = nullptr);
 
 // Per triangle of `mesh`: 1 where it is not one of `inputs` (see UnionReport::Group).
 std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs);

@@ -3,6 +3,7 @@
 // whole command (read, mesh, write; or every step of `cutcell asm`), so that the 17-21 fork-joins
 // of a run reuse threads whose stacks and malloc caches are already in memory instead of starting
 // new ones (first touches of memory are most of a small run's cost on this machine).
+#include <condition_variable>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -55,6 +56,36 @@ class Threads {
  private:
   int count_;
   ThreadPool* pool_ = nullptr;  // not owned: the command's
+};
+
+// Cores claimed by tasks that hold a result up (the union's corefinements side by side), which
+// work that can wait (the inputs' self-intersection tests beside the union) waits for between its
+// steps: with every core claimed, one more busy thread would only slow those tasks down.
+class CoreClaims {
+ public:
+  explicit CoreClaims(int cores) : cores_(cores < 1 ? 1 : cores) {}
+  CoreClaims(const CoreClaims&) = delete;
+  CoreClaims& operator=(const CoreClaims&) = delete;
+
+  // One core, for the claim's life.
+  class Claim {
+   public:
+    explicit Claim(CoreClaims* claims);
+    ~Claim();
+    Claim(const Claim&) = delete;
+    Claim& operator=(const Claim&) = delete;
+
+   private:
+    CoreClaims* claims_;  // none: no claim
+  };
+  // Returns once fewer than all the cores are claimed.
+  void wait_for_a_core();
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable released_;
+  int cores_;
+  int claimed_ = 0;
 };
 
 }  // namespace cutcell

@@ -433,13 +433,16 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
 }  // namespace
 
 std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near,
-                                            Threads threads) {
+                                            Threads threads, CoreClaims* claims) {
   // CGAL's self-intersection test sees the faces of one corefinement only: one group then.
   const ContactGroups groups = contact_groups(a, b, near, check_self_intersections);
   Operand oa{a, groups.of[0], {}, {}, {}}, ob{b, groups.of[1], {}, {}, {}};
   if (!build_parts(oa, groups.count) || !build_parts(ob, groups.count)) return std::nullopt;
   std::vector<NodeMaps> maps(groups.count);
-  parallel_for(groups.count, threads, [&](std::size_t g) { maps[g] = corefine_group(oa, ob, g, check_self_intersections); });
+  parallel_for(groups.count, threads, [&](std::size_t g) {
+    const CoreClaims::Claim core(claims);
+    maps[g] = corefine_group(oa, ob, g, check_self_intersections);
+  });
   if (!join_patches(oa) || !join_patches(ob)) return std::nullopt;
   auto side_a = sides_of_patches(oa, ob, 0, maps);
   auto side_b = side_a ? sides_of_patches(ob, oa, 1, maps) : std::nullopt;

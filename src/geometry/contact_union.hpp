@@ -50,8 +50,9 @@ ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearF
 // point, a patch whose edges disagree): the caller then asks CGAL's union, which decides.
 // `check_self_intersections`: CGAL tests the faces it corefines and throws; they are then one
 // group, since its test sees the faces of one corefinement only.
+// Each corefinement holds a core of `claims` (where given) while it runs.
 std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near = {},
-                                            Threads threads = 1);
+                                            Threads threads = 1, CoreClaims* claims = nullptr);
 
 // Where a face lies against the other mesh's volume: on_* on a face of it, facing its way or not.
 enum class Side : std::uint8_t { unknown, outside, inside, on_same, on_opposite };

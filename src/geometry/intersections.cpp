@@ -441,10 +441,10 @@ SelfIntersectionTest::SelfIntersectionTest(const TriangleMesh& mesh, const std::
 
 SelfIntersectionTest::~SelfIntersectionTest() = default;
 
-void SelfIntersectionTest::work() {
+void SelfIntersectionTest::work(const std::function<void()>& before_each_part) {
   if (!state_) return;
   State& s = *state_;
-  for (std::size_t k; (k = s.next.fetch_add(1)) < s.found.size();) {
+  for (std::size_t k; (before_each_part ? before_each_part() : void()), (k = s.next.fetch_add(1)) < s.found.size();) {
     try {
       s.test_part(k);
     } catch (...) {

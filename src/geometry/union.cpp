@@ -290,7 +290,7 @@ ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std:
 // earlier part, so the order is fixed by the input.
 // `near`: per body of the group, its triangles near another body (see surface_contacts).
 ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<const std::vector<std::uint8_t>*>& near, const Meets& meets,
-                      const std::function<void()>& inputs_checked, Threads threads, std::string& method, bool& manifold) {
+                      const std::function<void()>& inputs_checked, Threads threads, CoreClaims* claims, std::string& method, bool& manifold) {
   // Inputs not yet checked for self-intersections (see union_intersecting_bodies): the
   // corefinements rely on the faces they cut or compare being free of them, which are input
   // triangles near another body or pieces of them. Tested here, unless one crosses another there:
@@ -345,7 +345,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
         // patches outside it, where a new mesh would take a copy of every face of both.
         std::optional<ExactMesh> before;  // b as it was, should the pair have to wait
         if (parts.size() > 2) before = b.mesh;
-        if (auto near_contact = detail::union_near_contact(a.mesh, b.mesh, !near_checked, {&a.near, &b.near}, threads)) {
+        if (auto near_contact = detail::union_near_contact(a.mesh, b.mesh, !near_checked, {&a.near, &b.near}, threads, claims)) {
           b.mesh = std::move(*near_contact);
         } else {
           const auto guard = CGAL::parameters::throw_on_self_intersection(!near_checked);
@@ -491,7 +491,7 @@ bool any_boxes_meet(const std::vector<Body>& bodies) {
 }
 
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
-                                      Threads threads, const std::function<void()>& inputs_checked) {
+                                      Threads threads, const std::function<void()>& inputs_checked, CoreClaims* claims) {
   UnionReport report;
   if (bodies.size() < 2) return report;
   std::vector<Bounds> bounds(bodies.size());
@@ -593,7 +593,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     ExactMesh exact;
     InputTriangles inputs;  // what changed_triangles() compares the union with
     run_beside(
-        threads, [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, threads, method, manifold); },
+        threads, [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, threads, claims, method, manifold); },
         [&] {
           std::vector<const TriangleMesh*> meshes;
           for (const Body* b : group) meshes.push_back(&b->mesh);

@@ -13,8 +13,10 @@
 #include <memory>
 #include <cstring>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 
 namespace cutcell::test {
@@ -822,6 +824,38 @@ TEST(Threads, ATaskOfAPoolRunsTasksOnItWithoutWaiting) {
       [&] { parallel_for(2, Threads(2, pool), [&](std::size_t) { met += all.attend(); }); });
   EXPECT_EQ(met, 4);
   EXPECT_EQ(pool.size(), 3u);
+}
+
+// Work beside waits while every core is claimed (the union's corefinements side by side), and goes
+// on once one is released; a claim of no CoreClaims is none.
+TEST(Threads, WorkBesideWaitsWhileEveryCoreIsClaimed) {
+  CoreClaims claims(2);
+  claims.wait_for_a_core();  // nothing claimed
+  std::optional<CoreClaims::Claim> first(&claims);
+  claims.wait_for_a_core();  // one core of two
+  std::optional<CoreClaims::Claim> second(&claims);
+  { const CoreClaims::Claim none(nullptr); }
+  std::atomic<bool> went_on{false};
+  std::thread beside([&] {
+    claims.wait_for_a_core();
+    went_on = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(went_on) << "went on with both cores claimed";
+  second.reset();
+  beside.join();
+  EXPECT_TRUE(went_on);
+}
+
+// A self-intersection test calls its hook before each part it tries to claim (the last try finds
+// none left): where work beside a union waits for a core.
+TEST(Threads, ASelfIntersectionTestCallsItsHookBeforeEachPart) {
+  const TriangleMesh sphere = uv_sphere({0, 0, 0}, 1, 16, 32);
+  geometry::SelfIntersectionTest test(sphere, nullptr, 1, 5);
+  int calls = 0;
+  test.work([&] { ++calls; });
+  EXPECT_EQ(calls, 6);
+  EXPECT_TRUE(test.pairs().empty());
 }
 
 TEST(Threads, AnErrorInAPoolsLoopIsRethrownAndThePoolWorksOn) {
