@@ -44,6 +44,27 @@ int main() {
     std::fprintf(stderr, "thread_pool_stress: %zu threads in the pool, want 3\n", pool.size());
     return 1;
   }
+  // Claims on the cores (the union's corefinements) while a thread beside waits for a core between
+  // its steps (the self-intersection tests): no race, no waiter left behind.
+  CoreClaims claims(2);
+  std::vector<long> claimed(2, 0);
+  long beside_steps = 0;
+  for (int round = 0; round < 100; ++round)
+    run_beside(
+        Threads(2, pool),
+        [&] {
+          parallel_for(2, Threads(2, pool), [&](std::size_t k) {
+            const CoreClaims::Claim core(&claims);
+            for (int i = 0; i < 100; ++i) claimed[k] += i;
+          });
+        },
+        [&] {
+          for (int i = 0; i < 20; ++i) claims.wait_for_a_core(), ++beside_steps;
+        });
+  if (claimed[0] != 100 * 4950 || claimed[1] != 100 * 4950 || beside_steps != 100 * 20) {
+    std::fprintf(stderr, "thread_pool_stress: claims' loops %ld %ld, steps beside %ld\n", claimed[0], claimed[1], beside_steps);
+    return 1;
+  }
   std::puts("thread_pool_stress: passed");
   return 0;
 }
