@@ -113,6 +113,9 @@ class InputTriangles {
   InputTriangles() = default;
   explicit InputTriangles(const std::vector<const TriangleMesh*>& meshes);
   bool contains(const Vec3& a, const Vec3& b, const Vec3& c) const;
+  // Per triangle of `mesh`: 1 where it is not one of the inputs (contains() of its corners, each
+  // vertex looked up once).
+  std::vector<std::uint8_t> changed(const TriangleMesh& mesh) const;
 
  private:
   using Key = std::array<std::uint32_t, 3>;  // corner ids, sorted

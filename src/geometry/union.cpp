@@ -472,14 +472,26 @@ bool InputTriangles::contains(const Vec3& a, const Vec3& b, const Vec3& c) const
   return triangles_.find(k) != triangles_.kNone;
 }
 
-std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs) {
-  std::vector<std::uint8_t> changed(mesh.triangles.size());
+// A vertex is in about six triangles: looked up by triangle, the corners were 5.7 ms of the casting
+// set's union check, on the path its self-intersection test waits on.
+std::vector<std::uint8_t> InputTriangles::changed(const TriangleMesh& mesh) const {
+  std::vector<std::uint32_t> id(mesh.vertices.size());
+  for (std::size_t v = 0; v < id.size(); ++v) id[v] = corners_.find(mesh.vertices[v]);
+  std::vector<std::uint8_t> out(mesh.triangles.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const Tri& c = mesh.triangles[t];
-    changed[t] = !inputs.contains(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]]);
+    Key k{id[c[0]], id[c[1]], id[c[2]]};
+    if (k[0] == PositionTable::kNone || k[1] == PositionTable::kNone || k[2] == PositionTable::kNone) {
+      out[t] = 1;
+      continue;
+    }
+    std::sort(k.begin(), k.end());
+    out[t] = triangles_.find(k) == triangles_.kNone;
   }
-  return changed;
+  return out;
 }
+
+std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs) { return inputs.changed(mesh); }
 
 bool any_boxes_meet(const std::vector<Body>& bodies) {
   std::vector<Bounds> bounds;
