@@ -403,8 +403,8 @@ class SharedChecks {
 // (the union takes only closed manifold meshes). With two threads and bodies whose boxes meet, the
 // self-intersection tests run beside the union on the other, and the union waits for them where it
 // must, helping (see SharedChecks, union_intersecting_bodies). Warnings and errors come as
-// if the tests had run first: the inputs', body by body, then the union's. Casting set: 0.05 s of
-// tests hidden under a 0.2 s corefinement.
+// if the tests had run first: the inputs', body by body, then the union's. Casting set: the tests'
+// 60-85 ms beside the union's first 100 ms (its corefinements and what comes before them).
 void validate_and_unite(MeshResult& r, StageClock& clock, const Reporter& reporter, Threads threads) {
   std::vector<Outcome> topology;
   bool beside = false;
