@@ -209,6 +209,7 @@ TEST(ContactUnion, OneInsideTheOtherApart) {
 // Touching along an edge only: the union is not a manifold, and the caller must ask CGAL.
 TEST(ContactUnion, RefusesBodiesTouchingAlongAnEdge) {
   EXPECT_FALSE(detail::union_near_contact(exact(box({0, 0, 0}, {1, 1, 1})), exact(box({1, 1, 0}, {2, 2, 1})), true));
+  EXPECT_FALSE(detail::union_near_contact(exact(box({0, 0, 0}, {1, 1, 1})), exact(box({1, 1, 0}, {2, 2, 1})), false, {}, 2));
 }
 
 // The casting set's two disjoint classes (see union.cpp's disjoint_classes): bosses, sprue, ribs
