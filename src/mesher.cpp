@@ -249,7 +249,7 @@ void report_in_order(const std::vector<Outcome>& topology, const WarningSink& wa
 // numbering of triangles and vertices as it was (it only turned triangles round, which changes no
 // intersection), and the test runs again on the checked mesh otherwise (it dropped facets or
 // vertices). Reported as validate_bodies does: the check's warnings and error first.
-// `union_inputs`: the body is a union's, tested near what it changed (see changed_triangles).
+// `union_inputs`: the body is a union's, tested near what it changed (see InputTriangles::changed).
 geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles* union_inputs, const WarningSink& warn, Threads threads) {
   // On one thread run_beside() runs the check first, which would wait for the set-up for ever.
   if (threads.count() < 2) throw std::logic_error("check_body_beside: needs two threads");
@@ -279,7 +279,7 @@ geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles
       },
       [&] {
         try {
-          if (union_inputs) changed = geometry::changed_triangles(copy, *union_inputs);
+          if (union_inputs) changed = union_inputs->changed(copy);
           test.emplace(copy, union_inputs ? &changed : nullptr, 1, geometry::kSelfIntersectionPartsPerThread * std::size_t(threads.count()));
         } catch (...) {
           set_up_error = std::current_exception();
@@ -297,7 +297,7 @@ geometry::BodyCheck check_body_beside(Body& body, const geometry::InputTriangles
     if (set_up_error) std::rethrow_exception(set_up_error);
     geometry::check_self_intersections(body, *test);
   } else {
-    if (union_inputs) changed = geometry::changed_triangles(body.mesh, *union_inputs);
+    if (union_inputs) changed = union_inputs->changed(body.mesh);
     geometry::check_self_intersections(body, union_inputs ? &changed : nullptr, threads);
   }
   return check;
@@ -326,7 +326,7 @@ std::vector<geometry::BodyCheck> validate_bodies(std::vector<Body>& bodies, cons
     if (!unions) {
       geometry::check_self_intersections(bodies[i], nullptr, threads);
     } else if (unions->input_of[i] < 0) {
-      const auto changed = geometry::changed_triangles(bodies[i].mesh, unions->groups[group++].input_triangles);
+      const auto changed = unions->groups[group++].input_triangles.changed(bodies[i].mesh);
       geometry::check_self_intersections(bodies[i], &changed, threads);
     }
   });

@@ -114,11 +114,12 @@ class InputTriangles {
   explicit InputTriangles(const std::vector<const TriangleMesh*>& meshes);
   bool contains(const Vec3& a, const Vec3& b, const Vec3& c) const;
   // Per triangle of `mesh`: 1 where it is not one of the inputs (contains() of its corners, each
-  // vertex looked up once).
+  // vertex looked up once): the triangles a union changed (see UnionReport::Group).
   std::vector<std::uint8_t> changed(const TriangleMesh& mesh) const;
 
  private:
-  using Key = std::array<std::uint32_t, 3>;  // corner ids, sorted
+  using Key = std::array<std::uint32_t, 3>;  // corner ids, sorted in the table
+  bool holds(Key corners) const;  // corner ids in any order, kNone for a position not among the inputs
   struct KeyWords {
     std::array<std::uint64_t, 3> operator()(const Key& k) const { return {k[0], k[1], k[2]}; }
   };
@@ -150,17 +151,15 @@ bool any_boxes_meet(const std::vector<Body>& bodies);
 // Whether two bodies' surfaces meet is tested on one thread (surface_contacts), whether one holds
 // the other (for pairs whose surfaces do not meet) on up to `threads`; the corefinements one by
 // one, or the clusters of one contact side by side (see contact_union.hpp), each claiming a core in
-// `claims` while it runs where given. The bodies must have passed check_topology. With `inputs_checked`, their self-intersection
-// tests may still be running beside the union: it is called (and blocks until they have passed,
-// or throws their error) before the union builds Nef polyhedra, which take no self-intersecting
-// input, and before it replaces `bodies`, which the tests read; meanwhile the triangles near other
-// bodies, which the corefinements cut or compare, are tested first (free_of_crossings_among).
+// `claims` while it runs where given. The bodies must have passed check_topology. With
+// `inputs_checked`, their self-intersection tests may still be running beside the union: it is
+// called (and blocks until they have passed, or throws their error) before the union builds Nef
+// polyhedra, which take no self-intersecting input, and before it replaces `bodies`, which the
+// tests read; meanwhile the triangles near other bodies, which the corefinements cut or compare,
+// are tested first (free_of_crossings_among).
 // Without it, the bodies must have passed those tests.
 UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSink& warn,
                                       Threads threads = {}, const std::function<void()>& inputs_checked = {},
                                       CoreClaims* claims = nullptr);
-
-// Per triangle of `mesh`: 1 where it is not one of `inputs` (see UnionReport::Group).
-std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs);
 
 }  // namespace cutcell::geometry

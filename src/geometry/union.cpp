@@ -465,12 +465,13 @@ InputTriangles::InputTriangles(const std::vector<const TriangleMesh*>& meshes) {
   }
 }
 
-bool InputTriangles::contains(const Vec3& a, const Vec3& b, const Vec3& c) const {
-  Key k{corners_.find(a), corners_.find(b), corners_.find(c)};
-  if (k[0] == PositionTable::kNone || k[1] == PositionTable::kNone || k[2] == PositionTable::kNone) return false;
-  std::sort(k.begin(), k.end());
-  return triangles_.find(k) != triangles_.kNone;
+bool InputTriangles::holds(Key corners) const {
+  if (corners[0] == PositionTable::kNone || corners[1] == PositionTable::kNone || corners[2] == PositionTable::kNone) return false;
+  std::sort(corners.begin(), corners.end());
+  return triangles_.find(corners) != triangles_.kNone;
 }
+
+bool InputTriangles::contains(const Vec3& a, const Vec3& b, const Vec3& c) const { return holds({corners_.find(a), corners_.find(b), corners_.find(c)}); }
 
 // A vertex is in about six triangles: looked up by triangle, the corners were 5.7 ms of the casting
 // set's union check, on the path its self-intersection test waits on.
@@ -480,18 +481,10 @@ std::vector<std::uint8_t> InputTriangles::changed(const TriangleMesh& mesh) cons
   std::vector<std::uint8_t> out(mesh.triangles.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const Tri& c = mesh.triangles[t];
-    Key k{id[c[0]], id[c[1]], id[c[2]]};
-    if (k[0] == PositionTable::kNone || k[1] == PositionTable::kNone || k[2] == PositionTable::kNone) {
-      out[t] = 1;
-      continue;
-    }
-    std::sort(k.begin(), k.end());
-    out[t] = triangles_.find(k) == triangles_.kNone;
+    out[t] = !holds({id[c[0]], id[c[1]], id[c[2]]});
   }
   return out;
 }
-
-std::vector<std::uint8_t> changed_triangles(const TriangleMesh& mesh, const InputTriangles& inputs) { return inputs.changed(mesh); }
 
 bool any_boxes_meet(const std::vector<Body>& bodies) {
   std::vector<Bounds> bounds;
@@ -603,7 +596,7 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     std::string method;
     bool manifold = true;
     ExactMesh exact;
-    InputTriangles inputs;  // what changed_triangles() compares the union with
+    InputTriangles inputs;  // what InputTriangles::changed() compares the union with
     run_beside(
         threads, [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, threads, claims, method, manifold); },
         [&] {

@@ -350,7 +350,7 @@ TEST(Union, ChangedTrianglesAreThoseNotAmongTheInputs) {
   const auto report = geometry::union_intersecting_bodies(bodies, nullptr);
   ASSERT_EQ(bodies.size(), 1u);
   const TriangleMesh& u = bodies.front().mesh;
-  const auto changed = geometry::changed_triangles(u, report.groups.at(0).input_triangles);
+  const auto changed = report.groups.at(0).input_triangles.changed(u);
   std::size_t kept = 0;
   for (std::size_t t = 0; t < u.triangles.size(); ++t) {
     std::array<Vec3, 3> c{u.vertices[u.triangles[t][0]], u.vertices[u.triangles[t][1]], u.vertices[u.triangles[t][2]]};
