@@ -23,8 +23,10 @@
 #include <algorithm>
 #include <cmath>
 #include <atomic>
+#include <bit>
 #include <exception>
 #include <iterator>
+#include <optional>
 
 namespace cutcell::geometry {
 namespace {
@@ -300,11 +302,28 @@ using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
 // reordering (`BM_SelfIntersections` 52-55 ms against 60-72 in Z-order or along any axis, with
 // CGAL's), and fandisk_large, scattered by this test, validates as fast in its own order as in
 // this one with the grid (21 rounds, within 0.1 ms).
-struct SpatialOrder {
-  TriangleMesh mesh;                   // empty: the input's order is kept
-  std::vector<std::uint32_t> original;
-  std::uint32_t input_index(std::uint32_t t) const { return original.empty() ? t : original[t]; }
+// The mesh a test works on: the input itself, or a copy of some of its triangles (in spatial
+// order, or those near the changed ones, or both) with per triangle its index in the input.
+struct TestedMesh {
+  std::optional<TriangleMesh> copy;     // none: the input itself
+  std::vector<std::uint32_t> original;  // with a copy
+  std::uint32_t input_index(std::uint32_t t) const { return copy ? original[t] : t; }
 };
+// The triangles `which` of m in that order, their vertices in the order of first use.
+TestedMesh copy_of(const TriangleMesh& m, std::vector<std::uint32_t> which) {
+  TestedMesh out;
+  TriangleMesh& copy = out.copy.emplace();
+  copy.triangles.resize(which.size());
+  std::vector<std::uint32_t> vertex(m.vertices.size(), UINT32_MAX);
+  for (std::size_t k = 0; k < which.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      std::uint32_t& v = vertex[m.triangles[which[k]][c]];
+      if (v == UINT32_MAX) v = std::uint32_t(copy.vertices.size()), copy.vertices.push_back(m.vertices[m.triangles[which[k]][c]]);
+      copy.triangles[k][c] = v;
+    }
+  out.original = std::move(which);
+  return out;
+}
 // Whether fewer than 40% of the triangles share a corner with the triangle after them: meshers and
 // CAD exporters write strips, fans and rings (the pulley 50%, the sprue 53%, turbine 90%);
 // fandisk_large has 29% (validated 4.5 ms faster on two threads in spatial order, 15 of 20
@@ -325,7 +344,7 @@ std::uint32_t spread_bits(std::uint32_t x) {  // 10 bits to every third of 30
   x = (x | x << 2) & 0x9249249;
   return x;
 }
-SpatialOrder in_spatial_order(const TriangleMesh& m) {
+TestedMesh in_spatial_order(const TriangleMesh& m) {
   if (m.triangles.size() < 2 || !scattered(m)) return {};
   const auto [lo, hi] = vertex_bounds(m);
   std::vector<std::uint32_t> key(m.triangles.size()), order(m.triangles.size()), next(m.triangles.size());
@@ -346,22 +365,109 @@ SpatialOrder in_spatial_order(const TriangleMesh& m) {
     for (const auto t : order) next[start[key[t] >> shift & 0x3ff]++] = t;
     order.swap(next);
   }
-  SpatialOrder out;
-  out.mesh.triangles.resize(m.triangles.size());
-  out.original = order;
-  std::vector<std::uint32_t> vertex(m.vertices.size(), UINT32_MAX);
-  for (std::size_t k = 0; k < order.size(); ++k)
-    for (int c = 0; c < 3; ++c) {
-      std::uint32_t& v = vertex[m.triangles[order[k]][c]];
-      if (v == UINT32_MAX) v = std::uint32_t(out.mesh.vertices.size()), out.mesh.vertices.push_back(m.vertices[m.triangles[order[k]][c]]);
-      out.mesh.triangles[k][c] = v;
+  return copy_of(m, std::move(order));
+}
+
+// The triangles a test of the changed ones needs, in the input's order: the changed ones and each
+// other whose box meets a changed one's (no other pair holds a changed triangle). Found
+// conservatively in a coarse grid of cubes over the changed boxes: a cube is marked where a
+// changed box overlaps it, and a triangle kept whose box overlaps a marked cube (a point of two
+// boxes' common part lies in a cube both overlap, the cube of a coordinate being monotone in it).
+// A box's ranges of cubes are marked through a difference table, and whether a box's cubes hold
+// a marked one is read off a table of sums, in eight lookups each whatever the box's size.
+// The casting set's union: its 11,949 changed triangles and 4,761 others of its 46,150, found in
+// 1.5 ms; the union -9.8 ms (A/B, 11 rounds at 129,500 cells, 8 better), the files the same.
+std::vector<std::uint32_t> near_changed(const TriangleMesh& m, const std::vector<std::uint8_t>& changed) {
+  std::vector<detail::FloatBox> boxes(m.triangles.size());
+  std::array<double, 3> lo{}, hi{};
+  std::vector<float> largest;
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
+    const detail::FloatBox& b = boxes[t] = float_box_of(m, t);
+    if (!changed[t]) continue;
+    float side = 0;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = largest.empty() ? b.lo[a] : std::min(lo[a], double(b.lo[a]));
+      hi[a] = largest.empty() ? b.hi[a] : std::max(hi[a], double(b.hi[a]));
+      side = std::max(side, b.hi[a] - b.lo[a]);
     }
-  return out;
+    largest.push_back(side);
+  }
+  if (largest.empty()) return {};
+  const auto median = largest.begin() + std::ptrdiff_t(largest.size() / 2);
+  std::nth_element(largest.begin(), median, largest.end());
+  // Cubes of about a changed triangle's size, at most kMaxCubes of them (two tables of 4 bytes a cube).
+  constexpr double kMaxCubes = 1 << 16;
+  std::array<std::size_t, 3> n{};
+  double side = std::max({double(*median), (hi[0] - lo[0]) / kMaxCubes, (hi[1] - lo[1]) / kMaxCubes, (hi[2] - lo[2]) / kMaxCubes,
+                          std::numeric_limits<double>::min()});
+  for (;; side *= 2) {
+    for (int a = 0; a < 3; ++a) n[a] = std::size_t(std::min(std::floor((hi[a] - lo[a]) / side), kMaxCubes)) + 1;
+    if (double(n[0]) * double(n[1]) * double(n[2]) <= kMaxCubes) break;
+  }
+  const auto cube = [&](int a, float x) {
+    const double u = (double(x) - lo[a]) / side;  // other boxes reach beyond the changed ones'
+    return u <= 0 ? std::size_t(0) : std::size_t(std::min(u, double(n[a] - 1)));
+  };
+  // Tables of (n + 1) entries an axis, the marks' sums one further along each than the cubes.
+  const auto at = [&](std::size_t x, std::size_t y, std::size_t z) { return x + (n[0] + 1) * (y + (n[1] + 1) * z); };
+  const auto sum_along_axes = [&](std::vector<std::int32_t>& table) {
+    for (std::size_t z = 0; z <= n[2]; ++z)
+      for (std::size_t y = 0; y <= n[1]; ++y)
+        for (std::size_t x = 1; x <= n[0]; ++x) table[at(x, y, z)] += table[at(x - 1, y, z)];
+    for (std::size_t z = 0; z <= n[2]; ++z)
+      for (std::size_t y = 1; y <= n[1]; ++y)
+        for (std::size_t x = 0; x <= n[0]; ++x) table[at(x, y, z)] += table[at(x, y - 1, z)];
+    for (std::size_t z = 1; z <= n[2]; ++z)
+      for (std::size_t y = 0; y <= n[1]; ++y)
+        for (std::size_t x = 0; x <= n[0]; ++x) table[at(x, y, z)] += table[at(x, y, z - 1)];
+  };
+  // The eight corners of a box's cubes [l, h] in a table one further along each axis, and how
+  // many of them are upper ones (h + 1).
+  const auto corners = [&](const detail::FloatBox& b, auto&& f) {
+    std::array<std::size_t, 3> l{}, h{};
+    for (int a = 0; a < 3; ++a) l[a] = cube(a, b.lo[a]), h[a] = cube(a, b.hi[a]) + 1;
+    for (int k = 0; k < 8; ++k) f(at(k & 1 ? h[0] : l[0], k & 2 ? h[1] : l[1], k & 4 ? h[2] : l[2]), std::popcount(unsigned(k)));
+  };
+  std::vector<std::int32_t> cover(at(n[0], n[1], n[2]) + 1, 0), marks(cover.size(), 0);
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+    if (changed[t]) corners(boxes[t], [&](std::size_t i, int uppers) { cover[i] += uppers % 2 ? -1 : 1; });
+  sum_along_axes(cover);  // how many changed boxes overlap each cube
+  for (std::size_t z = 0; z < n[2]; ++z)
+    for (std::size_t y = 0; y < n[1]; ++y)
+      for (std::size_t x = 0; x < n[0]; ++x) marks[at(x + 1, y + 1, z + 1)] = cover[at(x, y, z)] > 0;
+  sum_along_axes(marks);  // the marked cubes below and before each
+  std::vector<std::uint32_t> near;
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
+    const detail::FloatBox& b = boxes[t];
+    bool apart = false;
+    for (int a = 0; a < 3; ++a) apart = apart || b.hi[a] < lo[a] || b.lo[a] > hi[a];
+    if (apart) continue;
+    std::int32_t marked = 0;
+    if (!changed[t]) corners(b, [&](std::size_t i, int uppers) { marked += uppers % 2 ? marks[i] : -marks[i]; });
+    if (changed[t] || marked > 0) near.push_back(t);
+  }
+  return near;
+}
+
+// The input as the test takes it: with `changed`, only the triangles near the changed ones (where
+// those are fewer than three quarters of all: copying more costs more than the tests it saves),
+// and in spatial order where the triangles are scattered.
+TestedMesh tested_mesh(const TriangleMesh& input, const std::vector<std::uint8_t>* changed) {
+  TestedMesh near;
+  if (changed) {
+    std::vector<std::uint32_t> which = near_changed(input, *changed);
+    if (4 * which.size() < 3 * input.triangles.size()) near = copy_of(input, std::move(which));
+  }
+  TestedMesh ordered = in_spatial_order(near.copy ? *near.copy : input);
+  if (!ordered.copy) return near;
+  if (near.copy)
+    for (auto& t : ordered.original) t = near.original[t];
+  return ordered;
 }
 
 struct SelfIntersectionTest::State {
   State(const TriangleMesh& input, const std::vector<std::uint8_t>* changed, std::size_t max_pairs, std::size_t part_count)
-      : order(in_spatial_order(input)), mesh(order.mesh.triangles.empty() ? input : order.mesh), test(mesh), boxes(boxes_of(mesh)),
+      : order(tested_mesh(input, changed)), mesh(order.copy ? *order.copy : input), test(mesh), boxes(boxes_of(mesh)),
         grid(boxes), max_pairs(max_pairs) {
     // With `changed`, pairs of unchanged triangles cannot intersect: only pairs with a changed
     // triangle are tested.
@@ -419,8 +525,8 @@ struct SelfIntersectionTest::State {
     if (wanted) CGAL::box_intersection_d(query.begin(), query.end(), rest.begin(), rest.end(), meet, kCutoff);
   }
 
-  const SpatialOrder order;
-  const TriangleMesh& mesh;  // the input or its copy in spatial order
+  const TestedMesh order;
+  const TriangleMesh& mesh;  // the input or its copy (near the changed triangles, in spatial order)
   const PairTest test;
   const std::vector<detail::FloatBox> boxes;  // per triangle of `mesh`
   const detail::BoxGrid grid;

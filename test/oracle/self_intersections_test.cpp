@@ -245,6 +245,42 @@ TEST(SelfIntersections, ChangedTrianglesAndMaxPairs) {
   }
 }
 
+// With `changed`, the test is set up on the triangles near the changed ones only (their boxes
+// meet a changed one's): the pairs must still be every intersecting pair with a changed triangle,
+// whatever the changed ones are: scattered (bull), a flat fan going round twice (all in one plane),
+// or a small region pierced by long triangles reaching far beyond it.
+TEST(SelfIntersections, ChangedTrianglesFindTheirPartnersAnywhere) {
+  const auto expect_filtered = [](const TriangleMesh& m, const std::vector<std::uint8_t>& changed, const std::string& what) {
+    const auto all = geometry::self_intersections(m, nullptr, std::size_t(-1));
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> want;
+    for (const auto& p : all)
+      if (changed[p.first] || changed[p.second]) want.push_back(p);
+    EXPECT_FALSE(want.empty()) << what << ": a case with no pair tests nothing";
+    for (int threads : {1, 2}) EXPECT_EQ(geometry::self_intersections(m, &changed, std::size_t(-1), threads), want) << what << ", " << threads << " threads";
+  };
+  auto bodies = read_bodies({std::string(CUTCELL_CGAL_DATA) + "/bull.off"}, silent());
+  Body& bull = bodies.front();
+  geometry::check_topology(bull, {});
+  const auto bulls = geometry::self_intersections(bull.mesh, nullptr, std::size_t(-1));
+  std::mt19937_64 rng(7);
+  for (int percent : {0, 5, 20}) {
+    std::vector<std::uint8_t> changed(bull.mesh.triangles.size());
+    for (auto& c : changed) c = std::uniform_int_distribution<int>(0, 99)(rng) < percent;
+    for (std::size_t i = 0; i < bulls.size(); i += 3) changed[i % 2 ? bulls[i].first : bulls[i].second] = 1;  // its partner unchanged, likely
+    expect_filtered(bull.mesh, changed, "bull, " + std::to_string(percent) + "% changed");
+  }
+  const TriangleMesh twice = fan_cone(40, 2);
+  std::vector<std::uint8_t> base(twice.triangles.size());
+  for (std::size_t t = 0; t < base.size(); t += 2) base[t] = 1;  // the base's triangles, in z = 0.25
+  expect_filtered(twice, base, "a flat fan round twice");
+  TriangleMesh pierced = uv_sphere({0, 0, 0}, 1, 24, 32);
+  const std::size_t sphere = pierced.triangles.size();
+  pierced = merged(pierced, tetrahedron({-500, 0.1, 0.05}, {500, 0.2, 0}, {0, 0.3, 400}, {0.1, -300, 0.2}));
+  std::vector<std::uint8_t> cap(pierced.triangles.size());
+  for (std::size_t t = 0; t < sphere; ++t) cap[t] = pierced.vertices[pierced.triangles[t][0]][2] > 0.5;
+  expect_filtered(pierced, cap, "a sphere's cap pierced by a large tetrahedron");
+}
+
 // A fine detail crowded into a few cubes of the grid (two dense spheres through each other inside a
 // tetrahedron 1,000 times their size): the grid is not worth it there, and CGAL's box intersection
 // finds the pairs; they are CGAL's own, with and without `changed`, on 1 and 2 threads.
