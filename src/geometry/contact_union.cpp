@@ -10,6 +10,7 @@
 #include <cutcell/parallel.hpp>
 
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/boost/graph/Euler_operations.h>
 #include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/box_intersection_d.h>
 
@@ -69,31 +70,48 @@ CGAL::Bbox_3 bounds_of(const ExactMesh& m) {
   return all;
 }
 
-}  // namespace
-
-ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& given, bool one_group) {
+// The faces of `a` and of `b` whose boxes may meet the other mesh (see candidate_faces), numbered
+// a's first, then b's, and the pairs of those numbers whose boxes meet (a's first in each).
+struct MeetingBoxes {
+  std::array<std::vector<std::uint32_t>, 2> faces;  // per number of each mesh: its face's index
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+  std::uint32_t count() const { return std::uint32_t(faces[0].size() + faces[1].size()); }
+};
+MeetingBoxes meeting_boxes(const ExactMesh& a, const ExactMesh& b, const NearFaces& given) {
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
   const bool fits = given[0] && given[1] && given[0]->size() == a.num_faces() && given[1]->size() == b.num_faces();
   const std::array<const ExactMesh*, 2> mesh{&a, &b};
-  std::array<std::vector<std::uint32_t>, 2> faces;
+  MeetingBoxes out;
   if (fits) {
-    for (int i = 0; i < 2; ++i) faces[i] = candidate_faces(*mesh[i], given[i], {});
+    for (int i = 0; i < 2; ++i) out.faces[i] = candidate_faces(*mesh[i], given[i], {});
   } else {
     const CGAL::Bbox_3 all_a = bounds_of(a), all_b = bounds_of(b);
-    faces = {candidate_faces(a, nullptr, all_b), candidate_faces(b, nullptr, all_a)};
+    out.faces = {candidate_faces(a, nullptr, all_b), candidate_faces(b, nullptr, all_a)};
   }
-  // The candidates numbered a's first, then b's; the pairs of boxes that meet join their faces.
-  const auto na = std::uint32_t(faces[0].size()), count = std::uint32_t(na + faces[1].size());
+  const auto na = std::uint32_t(out.faces[0].size());
   std::array<std::vector<Box>, 2> boxes;
   for (int i = 0; i < 2; ++i)
-    for (std::uint32_t k = 0; k < faces[i].size(); ++k) boxes[i].emplace_back(face_box(*mesh[i], F(faces[i][k])), (i ? na : 0) + k);
+    for (std::uint32_t k = 0; k < out.faces[i].size(); ++k) boxes[i].emplace_back(face_box(*mesh[i], F(out.faces[i][k])), (i ? na : 0) + k);
+  CGAL::box_intersection_d(boxes[0].begin(), boxes[0].end(), boxes[1].begin(), boxes[1].end(),
+                           [&](const Box& x, const Box& y) { out.pairs.push_back(std::minmax(x.info(), y.info())); });
+  return out;
+}
+
+}  // namespace
+
+ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& given, bool one_group) {
+  const std::array<const ExactMesh*, 2> mesh{&a, &b};
+  const MeetingBoxes meeting = meeting_boxes(a, b, given);
+  const auto& faces = meeting.faces;
+  // The pairs of boxes that meet join their faces.
+  const auto na = std::uint32_t(faces[0].size()), count = meeting.count();
   std::vector<std::uint32_t> parent(count);
   std::iota(parent.begin(), parent.end(), 0u);
   std::vector<std::uint8_t> paired(count);
-  CGAL::box_intersection_d(boxes[0].begin(), boxes[0].end(), boxes[1].begin(), boxes[1].end(), [&](const Box& x, const Box& y) {
-    paired[x.info()] = paired[y.info()] = 1;
-    join(parent, x.info(), y.info());
-  });
+  for (const auto& [x, y] : meeting.pairs) {
+    paired[x] = paired[y] = 1;
+    join(parent, x, y);
+  }
   // The connected sets of faces, in the order of their first face, with their sizes.
   std::vector<std::uint32_t> cluster_of(count, UINT32_MAX);
   std::vector<std::size_t> size;
@@ -430,10 +448,149 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
   return soup;
 }
 
+// A face whose box meets more boxes of the other mesh's faces than this is crowded: the
+// corefinement's triangulation of it takes all their intersection points at once. A face whose box
+// meets faces of two pieces of the other mesh joins them into one cluster. With 128 and 2 (below)
+// the casting set's contact is nine clusters; with a factor of 4 below, three or four (for any
+// count from 16 to 512 here), whose largest bounded the union.
+constexpr std::size_t kCrowded = 128;
+// Such a face is split only while it is larger than this many times its partners' median size
+// (a fan of small faces round a point on it stays crowded however small its faces there become).
+constexpr double kLargerThanPartners = 2;
+
+// The largest side of a box.
+double extent(const CGAL::Bbox_3& b) { return std::max({b.xmax() - b.xmin(), b.ymax() - b.ymin(), b.zmax() - b.zmin()}); }
+
+// Per face of `faces` (indices into m), its piece: the faces of `faces` connected across edges
+// of two of them, named by their first. The faces of m near the other mesh are few: the pieces
+// of those cost less than m's components (1.2 ms for the casting set's 58,000 faces), and a face
+// that meets two pieces of one body (where the body comes near it twice) is split as well.
+std::vector<std::uint32_t> pieces_of(const ExactMesh& m, const std::vector<std::uint32_t>& faces) {
+  std::vector<std::uint32_t> number(m.num_faces(), UINT32_MAX), parent(faces.size());
+  for (std::uint32_t k = 0; k < faces.size(); ++k) number[faces[k]] = k;
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (std::uint32_t k = 0; k < faces.size(); ++k)
+    for (const H h : CGAL::halfedges_around_face(m.halfedge(F(faces[k])), m)) {
+      const F across = m.face(m.opposite(h));
+      if (across != ExactMesh::null_face() && number[across.idx()] != UINT32_MAX) join(parent, k, number[across.idx()]);
+    }
+  for (std::uint32_t k = 0; k < parent.size(); ++k) parent[k] = find_root(parent, k);
+  return parent;
+}
+
+// One mesh of the two, its crowded faces and those joining two pieces of the other mesh split in
+// halves across their longest edges (the face across each such edge too) until none is left, or
+// larger than kLargerThanPartners times its partners; each new vertex is the exact midpoint of
+// its edge, so the surface keeps its shape. A face's partners are the other mesh's faces whose
+// boxes meet its box (as the other mesh was before its own splits): the halves keep those of
+// their face's partners that meet their own boxes. The new faces take their face's near flag.
+class CrowdedFaces {
+ public:
+  // `partners`: per face of m by index (an empty list for far faces), numbers into `boxes` and
+  // `component` (their pieces), of the other mesh's candidate faces.
+  CrowdedFaces(const ExactMesh& m, std::vector<std::vector<std::uint32_t>> partners, std::vector<CGAL::Bbox_3> boxes,
+               std::vector<std::uint32_t> component)
+      : source_(m), partners_(std::move(partners)), boxes_(std::move(boxes)), component_(std::move(component)) {}
+
+  // The mesh with those faces split, or none where it has none; `near` (where given) grows with it.
+  std::optional<ExactMesh> split(std::vector<std::uint8_t>* near) {
+    std::vector<F> todo;
+    for (const F f : source_.faces())
+      if (to_split(source_, f)) todo.push_back(f);
+    if (todo.empty()) return std::nullopt;
+    ExactMesh m = source_;
+    near_ = near;
+    // At most a split per box of the other mesh, each adding two faces: no run away.
+    for (std::size_t budget = boxes_.size(); !todo.empty() && budget > 0;) {
+      const F f = todo.back();
+      todo.pop_back();
+      if (!to_split(m, f)) continue;
+      --budget;
+      for (const F g : split_across(m, longest_edge(m, f)))
+        if (to_split(m, g)) todo.push_back(g);
+    }
+    return m;
+  }
+
+ private:
+  bool to_split(const ExactMesh& m, F f) const {
+    const auto& p = partners_[f.idx()];
+    if (p.size() <= kCrowded && std::all_of(p.begin(), p.end(), [&](std::uint32_t k) { return component_[k] == component_[p.front()]; })) return false;
+    std::vector<double> sizes;
+    for (const std::uint32_t k : p) sizes.push_back(extent(boxes_[k]));
+    const auto median = sizes.begin() + std::ptrdiff_t(sizes.size() / 2);
+    std::nth_element(sizes.begin(), median, sizes.end());
+    return extent(face_box(m, f)) > kLargerThanPartners * *median;
+  }
+  // The halfedge of f along its longest edge (the first of equals from f's halfedge on).
+  static H longest_edge(const ExactMesh& m, F f) {
+    H best = m.halfedge(f);
+    for (H h = m.next(best); h != m.halfedge(f); h = m.next(h))
+      if (CGAL::squared_distance(m.point(m.source(h)), m.point(m.target(h))) > CGAL::squared_distance(m.point(m.source(best)), m.point(m.target(best))))
+        best = h;
+    return best;
+  }
+  // Splits h's edge at its midpoint and both faces at it; returns the four faces.
+  std::array<F, 4> split_across(ExactMesh& m, H h) {
+    const std::array<F, 2> from{m.face(h), m.face(m.opposite(h))};
+    const Point mid = CGAL::midpoint(m.point(m.source(h)), m.point(m.target(h)));
+    const H to_mid = CGAL::Euler::split_edge(h, m);  // source(h) -> mid, followed by h: mid -> target(h)
+    m.point(m.target(to_mid)) = mid;
+    const H on_f = CGAL::Euler::split_face(to_mid, m.next(h), m);                                // mid -> h's opposite corner
+    const H on_g = CGAL::Euler::split_face(m.opposite(h), m.next(m.opposite(to_mid)), m);  // mid -> the other's
+    const std::array<F, 4> faces{m.face(on_f), m.face(m.opposite(on_f)), m.face(on_g), m.face(m.opposite(on_g))};
+    const std::array<std::vector<std::uint32_t>, 2> before{partners_[from[0].idx()], partners_[from[1].idx()]};
+    partners_.resize(m.num_faces());
+    if (near_) near_->resize(m.num_faces());
+    for (int k = 0; k < 4; ++k) {
+      const CGAL::Bbox_3 box = face_box(m, faces[k]);
+      auto& kept = partners_[faces[k].idx()];
+      kept.clear();
+      for (const std::uint32_t p : before[k / 2])
+        if (CGAL::do_overlap(box, boxes_[p])) kept.push_back(p);
+      if (near_) (*near_)[faces[k].idx()] = (*near_)[from[k / 2].idx()];
+    }
+    return faces;
+  }
+
+  const ExactMesh& source_;
+  std::vector<std::vector<std::uint32_t>> partners_;
+  const std::vector<CGAL::Bbox_3> boxes_;
+  const std::vector<std::uint32_t> component_;
+  std::vector<std::uint8_t>* near_ = nullptr;
+};
+
 }  // namespace
 
-std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near,
+Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const NearFaces& given) {
+  const MeetingBoxes meeting = meeting_boxes(a, b, given);
+  const std::array<const ExactMesh*, 2> mesh{&a, &b};
+  const auto na = std::uint32_t(meeting.faces[0].size());
+  Uncrowded out;
+  if (meeting.pairs.empty()) return out;
+  for (int i = 0; i < 2; ++i) {
+    const ExactMesh& other = *mesh[1 - i];
+    std::vector<std::vector<std::uint32_t>> partners(mesh[i]->num_faces());
+    for (const auto& [x, y] : meeting.pairs) partners[meeting.faces[i][i ? y - na : x]].push_back(i ? x : y - na);
+    std::vector<CGAL::Bbox_3> boxes;
+    for (const std::uint32_t f : meeting.faces[1 - i]) boxes.push_back(face_box(other, F(f)));
+    std::vector<std::uint32_t> component = pieces_of(other, meeting.faces[1 - i]);
+    const bool flags = given[i] && given[i]->size() == mesh[i]->num_faces();  // others are not flags of this mesh's faces
+    std::vector<std::uint8_t> near = flags ? *given[i] : std::vector<std::uint8_t>();
+    out.mesh[i] = CrowdedFaces(*mesh[i], std::move(partners), std::move(boxes), std::move(component)).split(flags ? &near : nullptr);
+    if (out.mesh[i]) out.near[i] = std::move(near);
+  }
+  return out;
+}
+
+std::optional<ExactMesh> union_near_contact(const ExactMesh& a_in, const ExactMesh& b_in, bool check_self_intersections, const NearFaces& near_in,
                                             Threads threads, CoreClaims* claims) {
+  const Uncrowded uncrowded = without_crowded_faces(a_in, b_in, near_in);
+  const ExactMesh& a = uncrowded.mesh[0] ? *uncrowded.mesh[0] : a_in;
+  const ExactMesh& b = uncrowded.mesh[1] ? *uncrowded.mesh[1] : b_in;
+  NearFaces near = near_in;
+  for (int i = 0; i < 2; ++i)
+    if (uncrowded.mesh[i] && !uncrowded.near[i].empty()) near[i] = &uncrowded.near[i];
   // CGAL's self-intersection test sees the faces of one corefinement only: one group then.
   const ContactGroups groups = contact_groups(a, b, near, check_self_intersections);
   Operand oa{a, groups.of[0], {}, {}, {}}, ob{b, groups.of[1], {}, {}, {}};

@@ -36,8 +36,25 @@ struct ContactGroups {
 };
 ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& near, bool one_group);
 
+// Copies of `a` and `b` with the faces split that would make the corefinement slow: faces whose
+// boxes meet more than 128 boxes of the other mesh's faces (a triangulation of all their
+// intersection points at once, with cocircular and collinear ones among them: the casting set's
+// plate, whose top is two triangles under four bosses and four ribs), and faces whose boxes meet
+// faces of two pieces of the other mesh (which they join into one cluster). Each such face is split
+// in halves across its longest edge, at the exact midpoint (the surface keeps its shape; the face
+// across the edge is split too), while it is larger than twice the median size of the faces it
+// meets. None for a mesh without such faces. `near` as for contact_groups: flags that fit a mesh
+// grow with it (a half takes its face's flag). The casting set: 192 splits of the plate, nine
+// clusters instead of two, the union 16 ms faster (A/B, 11 rounds at 129,500 cells, 10 better).
+struct Uncrowded {
+  std::array<std::optional<ExactMesh>, 2> mesh;
+  std::array<std::vector<std::uint8_t>, 2> near;  // for a mesh split, where the flags given fit it
+};
+Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const NearFaces& near);
+
 // The union of `a` and `b` (each closed, oriented, a 2-manifold without pinched vertices, free of
-// self-intersections where it is near the other): each group of contact_groups() is corefined by
+// self-intersections where it is near the other), their crowded faces split first (see
+// without_crowded_faces, which changes the triangles but not the union): each group of contact_groups() is corefined by
 // CGAL, the groups side by side on `threads` (the casting set's contact is two clusters: the
 // plate's top with the bosses and ribs, the plate's side and the runner with the gates and the
 // sprue); each patch between intersection edges is classified by exact predicates at one of its

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <array>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,25 @@ std::size_t expect_groups_hold_every_meeting_pair(const ExactMesh& a, const Exac
       if (groups.of[m][f] != detail::kNoGroup) EXPECT_LT(groups.of[m][f], groups.count);
     }
   return groups.count;
+}
+
+// Splits the crowded faces of a and b (see without_crowded_faces): what is split is a closed,
+// valid mesh of the same exact volume, every corner of the mesh it was among its corners.
+detail::Uncrowded expect_uncrowded_keeps_shapes(const ExactMesh& a, const ExactMesh& b) {
+  auto split = detail::without_crowded_faces(a, b, {});
+  for (int i = 0; i < 2; ++i) {
+    if (!split.mesh[i]) continue;
+    const ExactMesh &before = i ? b : a, &after = *split.mesh[i];
+    EXPECT_TRUE(CGAL::is_valid_polygon_mesh(after));
+    EXPECT_TRUE(CGAL::is_closed(after) && CGAL::is_triangle_mesh(after));
+    EXPECT_GT(after.number_of_faces(), before.number_of_faces());
+    EXPECT_TRUE(PMP::volume(after) == PMP::volume(before)) << "mesh " << i;
+    EXPECT_FALSE(PMP::does_self_intersect(after));
+    std::set<detail::ExactPoint> corners;
+    for (const auto v : after.vertices()) corners.insert(after.point(v));
+    for (const auto v : before.vertices()) EXPECT_TRUE(corners.count(before.point(v))) << "mesh " << i << " lost a corner";
+  }
+  return split;
 }
 
 // Where the triangulations must agree too: they do where no split face has four cocircular points,
@@ -227,12 +247,18 @@ TEST(ContactUnion, CastingSet) {
     TriangleMesh& m = plate_or_runner ? holder : held;
     m = merged(m, b.mesh);
   }
-  expect_same_as_cgal(holder, held);
-  // Two groups: the plate's top with the bosses and the ribs; its side and the runner with the
-  // gates and the sprue.
+  expect_same_as_cgal(holder, held, Triangles::any);  // the plate's faces are split first
+  // As the files are, two clusters: the plate's top with the bosses and the ribs; its side and the
+  // runner with the gates and the sprue. Its faces split, nine (the plate's top and bottom round
+  // each boss, each rib, the rest), in eight groups.
   const ExactMesh a = exact(holder), b = exact(held);
   EXPECT_EQ(expect_groups_hold_every_meeting_pair(a, b, detail::contact_groups(a, b, {}, false)), 2u);
   EXPECT_EQ(detail::contact_groups(a, b, {}, true).count, 1u);
+  const auto split = expect_uncrowded_keeps_shapes(a, b);
+  ASSERT_TRUE(split.mesh[0]) << "the plate's faces are crowded";
+  EXPECT_FALSE(split.mesh[1]) << "the bodies on it are not";
+  EXPECT_EQ(expect_groups_hold_every_meeting_pair(*split.mesh[0], b, detail::contact_groups(*split.mesh[0], b, {}, false)),
+            detail::kMaxCorefinements);
 }
 
 // Spheres on a torus's ring, each its own cluster, some of them with faces next to another's:
@@ -255,12 +281,46 @@ TEST(ContactUnion, ManyClustersRoundATorus) {
 }
 
 // Two boxes through one face of a third, on either side of its diagonal: the face's triangles'
-// boxes are the whole face's, so both boxes are one cluster with it.
-TEST(ContactUnion, BoxesOfAFaceMakeOneCluster) {
+// boxes are the whole face's, so both boxes are one cluster with it; split where they join the
+// two (see without_crowded_faces), the face's halves hold them apart.
+TEST(ContactUnion, BoxesOfAFaceMakeOneClusterUntilItIsSplit) {
   const TriangleMesh two = merged(box({0.2, 0.1, 0.8}, {0.3, 0.2, 1.2}), box({0.7, 0.8, 0.8}, {0.8, 0.9, 1.2}));
   const ExactMesh a = exact(box({0, 0, 0}, {1, 1, 1})), b = exact(two);
   EXPECT_EQ(expect_groups_hold_every_meeting_pair(a, b, detail::contact_groups(a, b, {}, false)), 1u);
-  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), two);
+  const auto split = expect_uncrowded_keeps_shapes(a, b);
+  ASSERT_TRUE(split.mesh[0]);
+  EXPECT_FALSE(split.mesh[1]);
+  EXPECT_EQ(expect_groups_hold_every_meeting_pair(*split.mesh[0], b, detail::contact_groups(*split.mesh[0], b, {}, false)), 2u);
+  expect_same_as_cgal(box({0, 0, 0}, {1, 1, 1}), two, Triangles::any);
+}
+
+// A face crowded by one body (a fine sphere half through a box's top, 400 faces round its equator
+// in the top's two triangles) is split near it only, down to about twice the size of the sphere's
+// faces there, however the meshes come; flags given grow with the faces they flag, and flags that
+// do not fit a mesh stay unused.
+TEST(ContactUnion, ACrowdedFaceIsSplitNearWhatCrowdsIt) {
+  const TriangleMesh slab = box({0, 0, 0}, {1, 1, 0.5}), ball = uv_sphere({0.3, 0.6, 0.5}, 0.1, 40, 200);
+  const ExactMesh a = exact(slab), b = exact(ball);
+  const auto split = expect_uncrowded_keeps_shapes(a, b);
+  ASSERT_TRUE(split.mesh[0]);
+  EXPECT_FALSE(split.mesh[1]);
+  EXPECT_GT(split.mesh[0]->number_of_faces(), 40u);
+  EXPECT_LT(split.mesh[0]->number_of_faces(), 2000u) << "split far from the sphere too";
+  const auto swapped = expect_uncrowded_keeps_shapes(b, a);
+  ASSERT_TRUE(swapped.mesh[1]);
+  EXPECT_EQ(rounded_faces(*swapped.mesh[1]), rounded_faces(*split.mesh[0]));
+  std::vector<std::uint8_t> all_a(a.num_faces(), 1), all_b(b.num_faces(), 1), none;
+  const auto flagged = detail::without_crowded_faces(a, b, {&all_a, &all_b});
+  ASSERT_TRUE(flagged.mesh[0]);
+  EXPECT_EQ(flagged.near[0], std::vector<std::uint8_t>(flagged.mesh[0]->num_faces(), 1));
+  EXPECT_TRUE(flagged.near[1].empty());
+  EXPECT_EQ(detail::contact_groups(*flagged.mesh[0], b, {&flagged.near[0], &all_b}, false).of,
+            detail::contact_groups(*flagged.mesh[0], b, {}, false).of);
+  const auto unfit = detail::without_crowded_faces(a, b, {&none, &all_b});
+  ASSERT_TRUE(unfit.mesh[0]);
+  EXPECT_TRUE(unfit.near[0].empty());
+  expect_same_as_cgal(slab, ball, Triangles::any);
+  expect_same_as_cgal(ball, slab, Triangles::any);
 }
 
 }  // namespace
