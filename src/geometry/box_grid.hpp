@@ -89,12 +89,14 @@ class BoxGrid {
     return comparisons <= kComparisonsPerBox * double(boxes_.size());
   }
 
-  // A box of a run, with what the comparisons need side by side.
+  // A box of a run, with what the comparisons need side by side: its set (below) and, in the top
+  // bit, whether it is wanted.
   struct Entry {
     FloatBox box;
     std::uint32_t index;
-    std::uint32_t wanted;
+    std::uint32_t set_and_wanted;
   };
+  static constexpr std::uint32_t kWanted = std::uint32_t(1) << 31;
   // Room for a run's boxes, reused from run to run.
   struct Room {
     std::vector<Entry> entries;            // by group
@@ -104,9 +106,10 @@ class BoxGrid {
 
   // Calls f(i, j) for each pair of boxes i < j of run r whose common part's lower corner is in
   // that run's cube: over all runs, each pair of boxes that meet once. With `wanted` (a flag per
-  // box), only pairs with a wanted box.
+  // box), only pairs with a wanted box; with `sets` (per box, below 2^31), not the pairs of two
+  // boxes of one set other than 0 (whose pairs the caller knows the answer of).
   template <class F>
-  void pairs_in_run(std::size_t r, const std::vector<std::uint8_t>* wanted, Room& room, F&& f) const {
+  void pairs_in_run(std::size_t r, const std::vector<std::uint8_t>* wanted, Room& room, F&& f, const std::vector<std::uint32_t>* sets = nullptr) const {
     const std::uint32_t* begin = boxes_in_cubes_.data() + run_start_[r];
     const std::size_t n = run_size(r);
     if (n < 2 || (wanted && std::none_of(begin, begin + n, [&](std::uint32_t b) { return (*wanted)[b] != 0; }))) return;
@@ -126,7 +129,7 @@ class BoxGrid {
     std::copy(room.start.begin(), room.start.end() - 1, fill.begin());
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t b = begin[i];
-      room.entries[fill[room.group[i]]++] = {boxes_[b], b, !wanted || (*wanted)[b]};
+      room.entries[fill[room.group[i]]++] = {boxes_[b], b, (sets ? (*sets)[b] : 0) | (!wanted || (*wanted)[b] ? kWanted : 0)};
     }
     for (std::uint32_t g = 0; g < 8; ++g)
       for (std::uint32_t h = g; h < 8; ++h)
@@ -141,8 +144,9 @@ class BoxGrid {
       for (std::uint32_t j = same ? i + 1 : j0; j < j1; ++j) {
         const Entry& b = room.entries[j];
         if (b.box.lo[0] > a.box.hi[0] || a.box.lo[0] > b.box.hi[0] || b.box.lo[1] > a.box.hi[1] || a.box.lo[1] > b.box.hi[1] ||
-            b.box.lo[2] > a.box.hi[2] || a.box.lo[2] > b.box.hi[2] || !(a.wanted | b.wanted))
+            b.box.lo[2] > a.box.hi[2] || a.box.lo[2] > b.box.hi[2] || !((a.set_and_wanted | b.set_and_wanted) & kWanted))
           continue;
+        if (const std::uint32_t set = a.set_and_wanted & ~kWanted; set != 0 && set == (b.set_and_wanted & ~kWanted)) continue;
         f(std::min(a.index, b.index), std::max(a.index, b.index));
       }
     }

@@ -225,6 +225,32 @@ std::vector<std::uint8_t> disjoint_flat_angles(const TriangleMesh& m, const std:
   return disjoint;
 }
 
+// Per triangle, a fan it lies in: 1 + 3 v + a for a corner v whose triangles in the plane across
+// axis a (the triangle's own) have disjoint angles there, the corner with the most flat triangles
+// round it where there are several; 0 for none. Two triangles of one fan do not intersect: they
+// share v, and their angles there are disjoint, so they meet only at v or along an edge from v
+// with the other corners on either side of it (not folded). The pair test settles such pairs in
+// a few steps, but a fan of n triangles makes n^2 / 2 of them (the sprue's caps, 640,000): the
+// broad phase skips them (see BoxGrid::pairs_in_run). All 0 where 3 v + 3 would not fit 31 bits.
+std::vector<std::uint32_t> fans_of(const TriangleMesh& m, const std::vector<TrianglePlane>& planes, const std::vector<std::uint8_t>& disjoint) {
+  std::vector<std::uint32_t> fan(m.triangles.size(), 0);
+  if (3 * std::uint64_t(m.vertices.size()) + 3 >= (std::uint64_t(1) << 31)) return fan;
+  std::vector<std::uint32_t> flat_round(m.vertices.size(), 0);
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+    if (planes[t].flat_axis >= 0)
+      for (const auto v : m.triangles[t]) ++flat_round[v];
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
+    const int axis = planes[t].flat_axis;
+    if (axis < 0) continue;
+    std::uint32_t best = UINT32_MAX;
+    for (const auto v : m.triangles[t])
+      if ((disjoint[v] >> axis & 1) && (best == UINT32_MAX || flat_round[v] > flat_round[best] || (flat_round[v] == flat_round[best] && v < best)))
+        best = v;
+    if (best != UINT32_MAX) fan[t] = 1 + 3 * best + std::uint32_t(axis);
+  }
+  return fan;
+}
+
 // Whether two triangles meet (touch or cross), exactly.
 bool exact_triangles_meet(const std::array<const Vec3*, 3>& a, const std::array<const Vec3*, 3>& b) {
   using T = detail::Kernel::Triangle_3;
@@ -243,6 +269,13 @@ class PairTest {
       projections_.push_back(projection_of(at(t[0]), at(t[1]), at(t[2])));
     }
     disjoint_angles_ = disjoint_flat_angles(m, planes_, projections_);
+    fans_ = fans_of(m, planes_, disjoint_angles_);
+  }
+
+  // Per triangle, its fan (see fans_of): two triangles of one fan do not intersect. None where no
+  // triangle is in a fan (the broad phase then has no sets to compare).
+  const std::vector<std::uint32_t>* fans() const {
+    return std::any_of(fans_.begin(), fans_.end(), [](std::uint32_t f) { return f != 0; }) ? &fans_ : nullptr;
   }
 
   bool intersect(std::uint32_t f, std::uint32_t g) const {
@@ -286,6 +319,7 @@ class PairTest {
   std::vector<TrianglePlane> planes_;
   std::vector<Projection> projections_;
   std::vector<std::uint8_t> disjoint_angles_;  // per vertex: disjoint_flat_angles()
+  std::vector<std::uint32_t> fans_;            // per triangle: fans_of()
 };
 
 }  // namespace
@@ -506,7 +540,8 @@ struct SelfIntersectionTest::State {
       pairs_by_cgal(w, check);
     } else {
       detail::BoxGrid::Room room;
-      for (std::size_t r = bounds[k]; r < bounds[k + 1]; ++r) grid.pairs_in_run(r, w, room, check);
+      const std::vector<std::uint32_t>* fans = test.fans();
+      for (std::size_t r = bounds[k]; r < bounds[k + 1]; ++r) grid.pairs_in_run(r, w, room, check, fans);
     }
     keep_smallest(out);
     found[k] = std::move(out);

@@ -20,18 +20,20 @@ bool meet(const FloatBox& a, const FloatBox& b) {
   return true;
 }
 
-Pairs every_pair(const std::vector<FloatBox>& boxes, const std::vector<std::uint8_t>* wanted) {
+Pairs every_pair(const std::vector<FloatBox>& boxes, const std::vector<std::uint8_t>* wanted, const std::vector<std::uint32_t>* sets = nullptr) {
   Pairs out;
   for (std::uint32_t i = 0; i < boxes.size(); ++i)
     for (std::uint32_t j = i + 1; j < boxes.size(); ++j)
-      if (meet(boxes[i], boxes[j]) && (!wanted || (*wanted)[i] || (*wanted)[j])) out.push_back({i, j});
+      if (meet(boxes[i], boxes[j]) && (!wanted || (*wanted)[i] || (*wanted)[j]) && (!sets || (*sets)[i] == 0 || (*sets)[i] != (*sets)[j]))
+        out.push_back({i, j});
   return out;
 }
 
-Pairs grid_pairs(const BoxGrid& grid, const std::vector<std::uint8_t>* wanted) {
+Pairs grid_pairs(const BoxGrid& grid, const std::vector<std::uint8_t>* wanted, const std::vector<std::uint32_t>* sets = nullptr) {
   Pairs out;
   BoxGrid::Room room;
-  for (std::size_t r = 0; r < grid.runs(); ++r) grid.pairs_in_run(r, wanted, room, [&](std::uint32_t i, std::uint32_t j) { out.push_back({i, j}); });
+  for (std::size_t r = 0; r < grid.runs(); ++r)
+    grid.pairs_in_run(r, wanted, room, [&](std::uint32_t i, std::uint32_t j) { out.push_back({i, j}); }, sets);
   std::sort(out.begin(), out.end());  // duplicates stay, and fail the comparison
   return out;
 }
@@ -72,6 +74,14 @@ TEST(BoxGrid, FindsEveryPairOfMeetingBoxesOnce) {
     std::vector<std::uint8_t> wanted(boxes.size(), 0);
     for (std::size_t b = 0; b < wanted.size(); b += 7) wanted[b] = 1;
     EXPECT_EQ(grid_pairs(grid, &wanted), every_pair(boxes, &wanted)) << "seed " << seed << ", wanted";
+    // Sets: the pairs within a set other than 0 are left out (a third of the boxes in none, the
+    // rest in 0 .. 5 sets, the largest number a set can have among them).
+    std::vector<std::uint32_t> sets(boxes.size(), 0);
+    for (std::size_t b = 0; b < sets.size(); ++b) sets[b] = b % 3 == 0 ? 0 : b % 3 == 1 ? std::uint32_t(1 + b % 5) : (std::uint32_t(1) << 31) - 1 - b % 2;
+    const Pairs apart = every_pair(boxes, nullptr, &sets);
+    ASSERT_LT(apart.size(), want.size());
+    EXPECT_EQ(grid_pairs(grid, nullptr, &sets), apart) << "seed " << seed << ", sets";
+    EXPECT_EQ(grid_pairs(grid, &wanted, &sets), every_pair(boxes, &wanted, &sets)) << "seed " << seed << ", wanted, sets";
   }
 }
 
