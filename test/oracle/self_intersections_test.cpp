@@ -183,6 +183,44 @@ TEST(SelfIntersections, FlatFansAsCgal) {
   }
 }
 
+// Curved stars (a bumpy cone closed by an apex, tilted at random) round once or twice, some with a
+// corner pushed back past its neighbour's (a fold) or a facet turned over: the pairs that share
+// the centre or the apex are where a shortcut at a shared corner would go wrong (one that took a
+// star seen along one axis as settled was tried: a wrong count of its turns failed this test).
+// Our pairs must be CGAL's in every case.
+TEST(SelfIntersections, CurvedStarsAsCgal) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0, 1);
+  int with_pairs = 0, without = 0;
+  for (int round = 0; round < 300; ++round) {
+    const int per_lap = 3 + int(unit(rng) * 28), laps = unit(rng) < 0.3 ? 2 : 1, n = per_lap * laps;
+    TriangleMesh m;
+    m.vertices.push_back({0, 0, 0});     // centre
+    m.vertices.push_back({0, 0, -1.5});  // apex
+    const int fold = unit(rng) < 0.3 ? int(unit(rng) * n) : -1;
+    for (int i = 0; i < n; ++i) {
+      double angle = 2 * M_PI * i / per_lap;
+      if (i == fold) angle -= 2.5 * M_PI / per_lap;
+      const double radius = i / per_lap % 2 ? 0.75 : 1.0;
+      m.vertices.push_back({radius * std::cos(angle), radius * std::sin(angle), 0.2 * std::sin(3 * angle) + 0.3 * radius});
+    }
+    for (std::uint32_t i = 0; i < std::uint32_t(n); ++i) {
+      const std::uint32_t a = 2 + i, b = 2 + (i + 1) % std::uint32_t(n);
+      m.triangles.push_back({0, a, b});
+      m.triangles.push_back({1, b, a});
+    }
+    if (unit(rng) < 0.2) std::swap(m.triangles[0][1], m.triangles[0][2]);  // a facet turned over
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) m.facet.push_back(std::uint32_t(t + 1));
+    m = transformed(m, rotation({unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5}, 3 * unit(rng)), {0.1, 0.2, 0.3});
+    const auto theirs = cgal_pairs(m);
+    if (!theirs) continue;  // the turned facet: not a mesh CGAL's Surface_mesh holds
+    EXPECT_EQ(geometry::self_intersections(m, nullptr, std::size_t(-1)), *theirs) << "round " << round;
+    (theirs->empty() ? without : with_pairs) += 1;
+  }
+  EXPECT_GT(with_pairs, 50);
+  EXPECT_GT(without, 50);
+}
+
 // Random flat fans of 16-40 triangles round a centre (the size at which the fan rule applies):
 // open chains and closed cycles, turning up to one and a half times round, sometimes with a facet
 // turned over, a corner lifted out of the plane or a gap that makes two chains; our pairs must be
