@@ -691,12 +691,13 @@ SurfaceContacts surface_contacts(const std::vector<const TriangleMesh*>& meshes,
 }
 
 bool free_of_crossings_among(const TriangleMesh& mesh, const std::vector<std::uint8_t>& flagged) {
-  // The flagged triangles alone, on the mesh's vertices: the pairs tested are those among them.
-  TriangleMesh part;
-  part.vertices = mesh.vertices;
-  for (std::size_t t = 0; t < flagged.size(); ++t)
-    if (flagged[t]) part.triangles.push_back(mesh.triangles[t]);
-  return self_intersections(part, nullptr, 1).empty();
+  // The flagged triangles alone, with their own vertices only (the set-up goes through every
+  // vertex's star: the sprue has 1,606 near triangles of 27,200): the pairs tested are those
+  // among them.
+  std::vector<std::uint32_t> which;
+  for (std::uint32_t t = 0; t < flagged.size(); ++t)
+    if (flagged[t]) which.push_back(t);
+  return self_intersections(*copy_of(mesh, std::move(which)).copy, nullptr, 1).empty();
 }
 
 namespace {
