@@ -1,6 +1,7 @@
 // The union corefined only near the contact (src/geometry/contact_union.cpp) against CGAL's
 // corefine_and_compute_union on the whole meshes: the same exact volume, the same triangles once
 // rounded, a closed valid mesh; and none where CGAL's union is not a manifold either.
+#include "checks.hpp"
 #include "geometry/cgal_mesh.hpp"
 #include "geometry/contact_union.hpp"
 #include "shapes.hpp"
@@ -321,6 +322,26 @@ TEST(ContactUnion, ACrowdedFaceIsSplitNearWhatCrowdsIt) {
   EXPECT_TRUE(unfit.near[0].empty());
   expect_same_as_cgal(slab, ball, Triangles::any);
   expect_same_as_cgal(ball, slab, Triangles::any);
+}
+
+// Crowded faces off the lattice: a plate turned out of the axes (its edges' midpoints are no
+// doubles, so rounding moves them), a fine sphere and two small boxes through its top. The plate's
+// faces are split, the union is CGAL's, and the whole run meshes it: the rounded union passes its
+// checks, and the fractions hold its volume.
+TEST(ContactUnion, CrowdedFacesOffTheLatticeMesh) {
+  const auto turn = rotation({0.3, -0.5, 0.8}, 0.7);
+  const Vec3 shift{0.1, 1.0 / 3, -0.2};
+  const TriangleMesh plate = transformed(box({0.1, 0.1, 0.1}, {1.3, 0.9, 0.4}), turn, shift);
+  const TriangleMesh ball = transformed(uv_sphere({0.4, 0.5, 0.4}, 0.15, 24, 128), turn, shift);
+  const TriangleMesh pins = transformed(merged(box({0.9, 0.2, 0.3}, {0.95, 0.25, 0.6}), box({1.1, 0.7, 0.3}, {1.17, 0.75, 0.6})), turn, shift);
+  const TriangleMesh on_top = merged(ball, pins);
+  const auto split = expect_uncrowded_keeps_shapes(exact(plate), exact(on_top));
+  ASSERT_TRUE(split.mesh[0]) << "the plate's faces are crowded";
+  expect_same_as_cgal(plate, on_top, Triangles::any);
+  const auto r = mesh_bodies({make_body(plate, 1, "plate"), make_body(ball, 2, "ball"), make_body(pins, 3, "pins")}, cells_grid(20000), silent());
+  ASSERT_EQ(r.unions.groups.size(), 1u);
+  EXPECT_NEAR(r.mesh_volume, r.unions.groups[0].exact_volume, 1e-12 * r.mesh_volume);
+  expect_consistent(r);
 }
 
 }  // namespace
