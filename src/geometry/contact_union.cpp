@@ -6,6 +6,7 @@
 
 #include "geometry/cgal_mesh.hpp"
 #include "geometry/disjoint_sets.hpp"
+#include "geometry/nearest_double.hpp"
 
 #include <cutcell/parallel.hpp>
 
@@ -259,13 +260,19 @@ bool join_patches(Operand& o) {
 struct Nodes {
   std::array<const ExactMesh*, 2> mesh{};
   std::array<std::vector<std::pair<std::size_t, V>>, 2> at;  // (node, vertex), per part
+  std::vector<NearestPoint> nearest;                         // per node, where known
   void add(const ExactMesh& m, std::size_t node, V v) { at[&m == mesh[0] ? 0 : 1].emplace_back(node, v); }
+  void set_nearest(std::size_t node, const NearestPoint& at_node) {
+    if (nearest.size() <= node) nearest.resize(node + 1);
+    nearest[node] = at_node;
+  }
 };
 
 // Per part, each vertex's node (or none) and each node's vertex.
 struct NodeMaps {
   std::array<std::vector<std::size_t>, 2> node_of;
   std::array<std::vector<V>, 2> vertex_of;
+  std::vector<NearestPoint> nearest;  // per node
 };
 constexpr std::size_t kNoNode = SIZE_MAX;
 
@@ -279,6 +286,8 @@ NodeMaps node_maps(const Nodes& nodes) {
     maps.vertex_of[i].assign(count, V());
     for (const auto& [node, v] : nodes.at[i]) maps.node_of[i][v.idx()] = node, maps.vertex_of[i][node] = v;
   }
+  maps.nearest = nodes.nearest;
+  maps.nearest.resize(count);
   return maps;
 }
 
@@ -290,6 +299,14 @@ struct NodeVisitor : PMP::Corefinement::Default_visitor<ExactMesh> {
     if (dimension == PMP::Corefinement::ON_VERTEX) nodes->add(m2, node, m2.target(h2));
     if (target_on) nodes->add(m1, node, m1.target(h1));
     else if (source_on) nodes->add(m1, node, m1.source(h1));
+    // An edge of m1 through a face of m2: the point's nearest doubles now, while its edge and face
+    // are known (see rounded_points in union.cpp).
+    if (dimension == PMP::Corefinement::ON_FACE && !target_on && !source_on) {
+      const H f = h2;
+      if (const auto at = nearest_line_plane_point(m1.point(m1.source(h1)), m1.point(m1.target(h1)), m2.point(m2.source(f)), m2.point(m2.target(f)),
+                                                   m2.point(m2.target(m2.next(f)))))
+        nodes->set_nearest(node, *at);
+    }
   }
 };
 
@@ -360,6 +377,7 @@ std::optional<std::vector<Side>> sides_of_patches(Operand& o, const Operand& oth
 // of a node are one.
 struct Soup {
   std::vector<Point> points;
+  std::vector<NearestPoint> nearest;  // per point, where known
   std::vector<Tri> triangles;
 };
 
@@ -390,12 +408,23 @@ struct VertexIds {
     return v.idx() < part.origin.size() ? whole_first[i] + std::uint32_t(part.origin[v.idx()].idx())
                                         : new_first[i][k] + std::uint32_t(v.idx() - part.origin.size());
   }
+  const Range& range_of(std::uint32_t id) const {
+    return *std::prev(std::upper_bound(ranges.begin(), ranges.end(), id, [](std::uint32_t x, const Range& y) { return x < y.first; }));
+  }
   const Point& point(const std::array<Operand*, 2>& ops, std::uint32_t id) const {
-    const Range& r = *std::prev(std::upper_bound(ranges.begin(), ranges.end(), id, [](std::uint32_t x, const Range& y) { return x < y.first; }));
+    const Range& r = range_of(id);
     const Operand& o = *ops[r.operand];
     if (r.part == kWhole) return o.whole.point(V(id - r.first));
     const Part& part = o.parts[r.part];
     return part.mesh.point(V(std::uint32_t(part.origin.size()) + (id - r.first)));
+  }
+  // What is known of the point's nearest doubles: a node's, from its corefinement.
+  NearestPoint nearest(const std::array<Operand*, 2>& ops, const std::vector<NodeMaps>& maps, std::uint32_t id) const {
+    const Range& r = range_of(id);
+    if (r.part == kWhole) return {};
+    const std::size_t v = ops[r.operand]->parts[r.part].origin.size() + (id - r.first);
+    const std::size_t node = maps[r.part].node_of[r.operand][v];
+    return node == kNoNode ? NearestPoint{} : maps[r.part].nearest[node];
   }
 };
 
@@ -444,7 +473,8 @@ Soup kept_faces(const std::array<Operand*, 2>& ops, const std::array<std::vector
     }
   }
   soup.points.reserve(used.size());
-  for (const std::uint32_t id : used) soup.points.push_back(ids.point(ops, id));
+  soup.nearest.reserve(used.size());
+  for (const std::uint32_t id : used) soup.points.push_back(ids.point(ops, id)), soup.nearest.push_back(ids.nearest(ops, maps, id));
   return soup;
 }
 
@@ -584,7 +614,7 @@ Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const Ne
 }
 
 std::optional<ExactMesh> union_near_contact(const ExactMesh& a_in, const ExactMesh& b_in, bool check_self_intersections, const NearFaces& near_in,
-                                            Threads threads, CoreClaims* claims) {
+                                            Threads threads, CoreClaims* claims, std::vector<NearestPoint>* nearest) {
   const Uncrowded uncrowded = without_crowded_faces(a_in, b_in, near_in);
   const ExactMesh& a = uncrowded.mesh[0] ? *uncrowded.mesh[0] : a_in;
   const ExactMesh& b = uncrowded.mesh[1] ? *uncrowded.mesh[1] : b_in;
@@ -605,7 +635,9 @@ std::optional<ExactMesh> union_near_contact(const ExactMesh& a_in, const ExactMe
   auto side_b = side_a ? sides_of_patches(ob, oa, 1, maps) : std::nullopt;
   if (!side_b) return std::nullopt;
   const Soup soup = kept_faces({&oa, &ob}, {std::move(*side_a), std::move(*side_b)}, maps);
-  return closed_halfedge_mesh<ExactMesh>(soup.points.size(), soup.triangles, [&](std::size_t v) { return soup.points[v]; });
+  auto mesh = closed_halfedge_mesh<ExactMesh>(soup.points.size(), soup.triangles, [&](std::size_t v) { return soup.points[v]; });
+  if (mesh && nearest) *nearest = soup.nearest;  // its vertices are the soup's points, in order
+  return mesh;
 }
 
 }  // namespace cutcell::geometry::detail

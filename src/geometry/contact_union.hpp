@@ -4,6 +4,8 @@
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 
+#include "geometry/nearest_double.hpp"
+
 #include <cutcell/threads.hpp>
 
 #include <array>
@@ -68,8 +70,10 @@ Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const Ne
 // `check_self_intersections`: CGAL tests the faces it corefines and throws; they are then one
 // group, since its test sees the faces of one corefinement only.
 // Each corefinement holds a core of `claims` (where given) while it runs.
+// `nearest` (where given): per vertex of the union, its nearest doubles where the corefinement
+// knew them (see nearest_line_plane_point).
 std::optional<ExactMesh> union_near_contact(const ExactMesh& a, const ExactMesh& b, bool check_self_intersections, const NearFaces& near = {},
-                                            Threads threads = 1, CoreClaims* claims = nullptr);
+                                            Threads threads = 1, CoreClaims* claims = nullptr, std::vector<NearestPoint>* nearest = nullptr);
 
 // Where a face lies against the other mesh's volume: on_* on a face of it, facing its way or not.
 enum class Side : std::uint8_t { unknown, outside, inside, on_same, on_opposite };

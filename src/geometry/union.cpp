@@ -19,11 +19,13 @@
 #include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
 #include <CGAL/Surface_mesh.h>
+#include <gmpxx.h>
 #include <CGAL/boost/graph/convert_nef_polyhedron_to_polygon_mesh.h>
 
 #include <algorithm>
 #include <functional>
 #include <map>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <numeric>
@@ -35,16 +37,78 @@
 namespace cutcell::geometry {
 namespace PMP = CGAL::Polygon_mesh_processing;
 
+namespace {
+// The double nearest to an exact rational (ties to the lower), and the interval round it.
+template <class Q>
+double nearest_of_exact(const Q& e, std::pair<double, double>* around = nullptr) {
+  const auto [lo, hi] = CGAL::to_interval(e);  // tight: hi is lo's successor or lo itself
+  if (around) *around = {lo, hi};
+  if (lo == hi) return lo + 0.0;
+  const Q mid = (Q(lo) + Q(hi)) / 2;
+  return (e > mid ? hi : lo) + 0.0;
+}
+}  // namespace
+
 double detail::nearest_double(const CGAL::Exact_predicates_exact_constructions_kernel::FT& v) {
   // A point interval holds the exact value whatever the history (input points are all such), and
   // the exact value costs a GMP number and a lock: about 0.2 s on the casting set.
   if (const auto [lo, hi] = CGAL::to_interval(v); lo == hi) return lo + 0.0;
-  const auto& e = CGAL::exact(v);
-  using Q = std::decay_t<decltype(e)>;
-  const auto [lo, hi] = CGAL::to_interval(e);  // tight: hi is lo's successor or lo itself
-  if (lo == hi) return lo + 0.0;
-  const Q mid = (Q(lo) + Q(hi)) / 2;
-  return (e > mid ? hi : lo) + 0.0;
+  return nearest_of_exact(CGAL::exact(v));
+}
+
+std::optional<detail::NearestPoint> detail::nearest_line_plane_point(const CGAL::Exact_predicates_exact_constructions_kernel::Point_3& p,
+                                                                      const CGAL::Exact_predicates_exact_constructions_kernel::Point_3& q,
+                                                                      const CGAL::Exact_predicates_exact_constructions_kernel::Point_3& a,
+                                                                      const CGAL::Exact_predicates_exact_constructions_kernel::Point_3& b,
+                                                                      const CGAL::Exact_predicates_exact_constructions_kernel::Point_3& c) {
+  using Q = std::decay_t<decltype(CGAL::exact(p.x()))>;  // GMP rationals
+  static_assert(std::is_same_v<Q, mpq_class>, "the exact kernel's rationals are gmpxx's (CGAL_USE_GMPXX)");
+  using Z = mpz_class;
+  // The coordinates as doubles (each point interval is exact), then as integers of one scale 2^low.
+  std::array<std::array<double, 3>, 5> d{};
+  const std::array<const CGAL::Exact_predicates_exact_constructions_kernel::Point_3*, 5> points{&p, &q, &a, &b, &c};
+  int low = INT_MAX;
+  for (int k = 0; k < 5; ++k)
+    for (int i = 0; i < 3; ++i) {
+      const auto [lo, hi] = CGAL::to_interval((*points[k])[i]);
+      if (lo != hi || !std::isfinite(lo)) return std::nullopt;
+      d[k][i] = lo;
+      if (lo != 0) {
+        int e = 0;
+        std::frexp(lo, &e);
+        low = std::min(low, e - 53);
+      }
+    }
+  if (low == INT_MAX) low = 0;
+  const auto integer = [&](double x) {
+    if (x == 0) return Z(0);
+    int e = 0;
+    const double f = std::frexp(x, &e);
+    Z z(static_cast<long>(std::ldexp(f, 53)));  // exact: 53 bits
+    return Z(z << (e - 53 - low));
+  };
+  std::array<std::array<Z, 3>, 5> z;
+  for (int k = 0; k < 5; ++k)
+    for (int i = 0; i < 3; ++i) z[k][i] = integer(d[k][i]);
+  std::array<Z, 3> u, v, n, pa, pq;
+  for (int i = 0; i < 3; ++i) u[i] = z[3][i] - z[2][i], v[i] = z[4][i] - z[2][i], pa[i] = z[2][i] - z[0][i], pq[i] = z[1][i] - z[0][i];
+  for (int i = 0; i < 3; ++i) n[i] = u[(i + 1) % 3] * v[(i + 2) % 3] - u[(i + 2) % 3] * v[(i + 1) % 3];
+  const Z num = n[0] * pa[0] + n[1] * pa[1] + n[2] * pa[2], den = n[0] * pq[0] + n[1] * pq[1] + n[2] * pq[2];
+  if (den == 0) return std::nullopt;
+  NearestPoint out;
+  out.known = true;
+  for (int i = 0; i < 3; ++i) {
+    // p + t (q - p), t = num / den, in units of 2^low
+    Z top = z[0][i] * den + num * pq[i], bottom = den;
+    if (low > 0) top <<= low;
+    else bottom <<= -low;
+    Q x(top, bottom);
+    x.canonicalize();
+    std::pair<double, double> around;
+    out.at[i] = nearest_of_exact(x, &around);
+    out.lo[i] = around.first, out.hi[i] = around.second;
+  }
+  return out;
 }
 
 namespace {
@@ -158,19 +222,25 @@ TriangleMesh welded(const std::vector<Vec3>& points, const Mesh& sm) {
 // vertices and faces follows the heap's layout (the same triangles came out in another order after
 // other allocations, or with longer input paths), and the order decides the facet numbers, the
 // order of a cell's body faces and the last digits of sums.
-// Forces every exact point, so that the intervals interval_volume() then sees are the tight ones.
-// The exact values are forced on all threads: CGAL's lazy numbers evaluate each node of their
+// Forces every exact point, so that the intervals interval_volume() then sees are the tight ones,
+// except those `known` holds (the corefinement's edges through faces: see union_group). The exact
+// values are forced on all threads: CGAL's lazy numbers evaluate each node of their
 // history once, under a once-flag (CGAL_HAS_THREADS), and the value does not depend on who
 // evaluated it. Casting set: the rounding 29 -> 13 ms on two threads.
 // A mesh with removed elements (a corefinement's result in place) is taken as it is: collecting the
 // garbage took 8 ms on the casting set.
-std::vector<Vec3> rounded_points(const ExactMesh& sm, Threads threads) {
+std::vector<Vec3> rounded_points(const ExactMesh& sm, const std::vector<detail::NearestPoint>& known, Threads threads) {
   std::vector<Vec3> rounded(sm.num_vertices());
+  const bool with_known = known.size() == sm.num_vertices();
   const auto bounds = chunk_bounds(rounded.size(), 2048);
   parallel_for(bounds.size() - 1, threads, [&](std::size_t c) {
     for (std::size_t i = bounds[c]; i < bounds[c + 1]; ++i) {
       const ExactMesh::Vertex_index v{std::uint32_t(i)};
       if (sm.is_removed(v)) continue;
+      if (with_known && known[i].known) {
+        rounded[i] = {known[i].at[0], known[i].at[1], known[i].at[2]};
+        continue;
+      }
       const auto& p = sm.point(v);
       rounded[i] = {detail::nearest_double(p.x()), detail::nearest_double(p.y()), detail::nearest_double(p.z())};
     }
@@ -289,8 +359,11 @@ ExactMesh to_exact(const std::vector<const Body*>& group, const std::vector<std:
 // few as possible. Two parts none of whose bodies meet are joined without one. Ties go to the
 // earlier part, so the order is fixed by the input.
 // `near`: per body of the group, its triangles near another body (see surface_contacts).
+// `nearest`: per vertex of the union, its nearest doubles where its last corefinement knew them.
 ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<const std::vector<std::uint8_t>*>& near, const Meets& meets,
-                      const std::function<void()>& inputs_checked, Threads threads, CoreClaims* claims, std::string& method, bool& manifold) {
+                      const std::function<void()>& inputs_checked, Threads threads, CoreClaims* claims, std::string& method, bool& manifold,
+                      std::vector<detail::NearestPoint>& nearest) {
+  nearest.clear();
   // Inputs not yet checked for self-intersections (see union_intersecting_bodies): the
   // corefinements rely on the faces they cut or compare being free of them, which are input
   // triangles near another body or pieces of them. Tested here, unless one crosses another there:
@@ -303,6 +376,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
       std::vector<std::size_t> members;
       ExactMesh mesh;
       std::vector<std::uint8_t> near;  // per face, of a part of input bodies: their `near` flags
+      std::vector<detail::NearestPoint> nearest;  // per vertex, of a union near the contact as it came
     };
     std::vector<Part> parts;
     for (auto& members : disjoint_classes(group, meets)) {
@@ -313,7 +387,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
         near_faces.insert(near_faces.end(), near[b]->begin(), near[b]->end());
       }
       ExactMesh mesh = to_exact(group, members);
-      parts.push_back({triangles, parts.size(), std::move(members), std::move(mesh), std::move(near_faces)});
+      parts.push_back({triangles, parts.size(), std::move(members), std::move(mesh), std::move(near_faces), {}});
     }
     std::size_t next_order = parts.size();
     auto any_meet = [&](const Part& a, const Part& b) {
@@ -336,7 +410,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
       if (i + 1 == parts.size()) throw std::runtime_error("pinched results");
       Part& a = parts[i];
       Part& b = parts[j];
-      Part u{0, next_order, a.members, {}, {}};
+      Part u{0, next_order, a.members, {}, {}, {}};
       u.members.insert(u.members.end(), b.members.begin(), b.members.end());
       if (any_meet(a, b)) {
         // Corefined near the contact only (see contact_union.hpp; casting set: 145 -> 110 ms, the
@@ -345,9 +419,11 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
         // patches outside it, where a new mesh would take a copy of every face of both.
         std::optional<ExactMesh> before;  // b as it was, should the pair have to wait
         if (parts.size() > 2) before = b.mesh;
-        if (auto near_contact = detail::union_near_contact(a.mesh, b.mesh, !near_checked, {&a.near, &b.near}, threads, claims)) {
+        std::vector<detail::NearestPoint> known;  // of the new mesh only: CGAL's union in place reuses vertices
+        if (auto near_contact = detail::union_near_contact(a.mesh, b.mesh, !near_checked, {&a.near, &b.near}, threads, claims, &known)) {
           b.mesh = std::move(*near_contact);
         } else {
+          known.clear();
           const auto guard = CGAL::parameters::throw_on_self_intersection(!near_checked);
           if (!PMP::corefine_and_compute_union(a.mesh, b.mesh, b.mesh, guard)) throw std::runtime_error("non-manifold result");
         }
@@ -356,8 +432,9 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
           pinching.insert({a.order, b.order});  // a and b stay (a corefined, which changes no shape)
           continue;
         }
-        if (before) b.mesh.collect_garbage();  // an operand of a later union
+        if (before) b.mesh.collect_garbage();  // an operand of a later union (a new mesh has no garbage)
         u.mesh = std::move(b.mesh);
+        u.nearest = std::move(known);
       } else {
         u.mesh = std::move(a.mesh);
         u.mesh += b.mesh;
@@ -369,6 +446,7 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
       parts.push_back(std::move(u));
     }
     method = "corefinement";
+    nearest = std::move(parts.front().nearest);
     return std::move(parts.front().mesh);
   } catch (const std::exception&) {
     // Contacts along edges or vertices give non-manifold results that corefinement refuses (or a
@@ -385,8 +463,10 @@ ExactMesh union_group(const std::vector<const Body*>& group, const std::vector<c
 // volume took longer than the union): the midpoint of a rigorous interval whose half-width grows
 // with the number of facets (3e-12 of the volume on the casting set's 46,000 facets), so two
 // triangulations of the same union can differ in the last digits. Deterministic for one
-// triangulation once rounded_points() has made every point's interval tight.
-double interval_volume(const ExactMesh& sm) {
+// triangulation once rounded_points() has made every point's interval tight, or `known` (as
+// rounded_points takes it) holds the point's interval.
+double interval_volume(const ExactMesh& sm, const std::vector<detail::NearestPoint>& known) {
+  const bool with_known = known.size() == sm.num_vertices();
   using I = CGAL::Interval_nt<false>;
   using Point = std::array<I, 3>;
   typename I::Protector protect;
@@ -399,6 +479,11 @@ double interval_volume(const ExactMesh& sm) {
     std::array<Point, 3> p;
     int k = 0;
     for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
+      if (with_known && known[v.idx()].known) {
+        const detail::NearestPoint& n = known[v.idx()];
+        p[k++] = {I(n.lo[0], n.hi[0]), I(n.lo[1], n.hi[1]), I(n.lo[2], n.hi[2])};
+        continue;
+      }
       const auto q = CGAL::approx(sm.point(v));
       p[k++] = {q.x(), q.y(), q.z()};
     }
@@ -596,9 +681,11 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     std::string method;
     bool manifold = true;
     ExactMesh exact;
+    std::vector<detail::NearestPoint> nearest;  // per vertex of exact, where known (see union_group)
     InputTriangles inputs;  // what InputTriangles::changed() compares the union with
     run_beside(
-        threads, [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, threads, claims, method, manifold); },
+        threads,
+        [&] { exact = union_group(group, near_of(members), meets_among(members), inputs_checked, threads, claims, method, manifold, nearest); },
         [&] {
           std::vector<const TriangleMesh*> meshes;
           for (const Body* b : group) meshes.push_back(&b->mesh);
@@ -624,12 +711,12 @@ UnionReport union_intersecting_bodies(std::vector<Body>& bodies, const WarningSi
     // The rounding first (see rounded_points()); then the weld and the mends, with the volume
     // summed beside them: it reads the exact points only, they read only the rounded ones and the
     // exact mesh's faces (casting set: 4.4 ms of volume beside 8 ms of weld and mends).
-    const std::vector<Vec3> points = rounded_points(exact, threads);
+    const std::vector<Vec3> points = rounded_points(exact, nearest, threads);
     TriangleMesh rounded;
     SliverMends mended;
     double union_volume = 0;
     run_beside(
-        threads, [&] { rounded = welded(points, exact), mended = mend_slivers(rounded); }, [&] { union_volume = interval_volume(exact); });
+        threads, [&] { rounded = welded(points, exact), mended = mend_slivers(rounded); }, [&] { union_volume = interval_volume(exact, nearest); });
     Body u;
     u.id = group.front()->id;
     u.source = "union of";

@@ -4,6 +4,7 @@
 #include "checks.hpp"
 #include "geometry/cgal_mesh.hpp"
 #include "geometry/contact_union.hpp"
+#include "geometry/nearest_double.hpp"
 #include "shapes.hpp"
 
 #include <cutcell/mesher.hpp>
@@ -17,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <array>
+#include <random>
 #include <set>
 #include <string>
 #include <vector>
@@ -322,6 +324,45 @@ TEST(ContactUnion, ACrowdedFaceIsSplitNearWhatCrowdsIt) {
   EXPECT_TRUE(unfit.near[0].empty());
   expect_same_as_cgal(slab, ball, Triangles::any);
   expect_same_as_cgal(ball, slab, Triangles::any);
+}
+
+// The nearest doubles of an edge's line through a face's plane, from integers, against those of
+// CGAL's exact intersection point: random doubles of mixed magnitudes and signs, lattice points
+// (ties and exact doubles common), a line parallel to the plane, a constructed corner.
+TEST(ContactUnion, NearestDoublesOfALineThroughAPlaneAsCgals) {
+  using P = detail::ExactPoint;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  std::uniform_int_distribution<int> exponent(-30, 30), lattice(-4, 4);
+  int compared = 0;
+  for (int round = 0; round < 3000; ++round) {
+    const bool on_lattice = round % 3 == 0;
+    const double scale = std::ldexp(1.0, exponent(rng));
+    const auto random_point = [&] {
+      if (on_lattice) return P(lattice(rng) * 0.25, lattice(rng) * 0.5, lattice(rng) * 0.125);
+      return P(scale * unit(rng), scale * unit(rng) * 1e-3, scale * unit(rng) + 0.1);
+    };
+    const P p = random_point(), q = random_point(), a = random_point(), b = random_point(), c = random_point();
+    if (CGAL::collinear(a, b, c) || p == q) continue;
+    const auto ours = detail::nearest_line_plane_point(p, q, a, b, c);
+    const auto theirs = CGAL::intersection(detail::ExactKernel::Line_3(p, q), detail::ExactKernel::Plane_3(a, b, c));
+    const P* point = theirs ? boost::get<P>(&*theirs) : nullptr;
+    if (!point) {
+      EXPECT_FALSE(ours) << "round " << round << ": no point (parallel, or the line in the plane)";
+      continue;
+    }
+    ASSERT_TRUE(ours) << "round " << round;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(ours->at[i], detail::nearest_double((*point)[i])) << "round " << round << ", coordinate " << i;
+      EXPECT_EQ(std::pair(ours->lo[i], ours->hi[i]), CGAL::to_interval(CGAL::exact((*point)[i]))) << "round " << round << ", coordinate " << i;
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 2500);
+  const P o(0, 0, 0), x(1, 0, 0), y(0, 1, 0);
+  EXPECT_FALSE(detail::nearest_line_plane_point(P(0, 0, 1), P(1, 1, 1), o, x, y)) << "parallel";
+  const P constructed = CGAL::centroid(o, x, o);  // x = 1 / 3: no double
+  EXPECT_FALSE(detail::nearest_line_plane_point(constructed, P(0.1, 0.2, -1), P(0, 0, 0.5), x, y)) << "a constructed corner";
 }
 
 // Crowded faces off the lattice: a plate turned out of the axes (its edges' midpoints are no
