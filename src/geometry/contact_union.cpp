@@ -302,9 +302,8 @@ struct NodeVisitor : PMP::Corefinement::Default_visitor<ExactMesh> {
     // An edge of m1 through a face of m2: the point's nearest doubles now, while its edge and face
     // are known (see rounded_points in union.cpp).
     if (dimension == PMP::Corefinement::ON_FACE && !target_on && !source_on) {
-      const H f = h2;
-      if (const auto at = nearest_line_plane_point(m1.point(m1.source(h1)), m1.point(m1.target(h1)), m2.point(m2.source(f)), m2.point(m2.target(f)),
-                                                   m2.point(m2.target(m2.next(f)))))
+      if (const auto at = nearest_line_plane_point(m1.point(m1.source(h1)), m1.point(m1.target(h1)), m2.point(m2.source(h2)), m2.point(m2.target(h2)),
+                                                   m2.point(m2.target(m2.next(h2)))))
         nodes->set_nearest(node, *at);
     }
   }
