@@ -98,11 +98,9 @@ MeetingBoxes meeting_boxes(const ExactMesh& a, const ExactMesh& b, const NearFac
   return out;
 }
 
-}  // namespace
-
-ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& given, bool one_group) {
+// contact_groups() from the meshes' meeting boxes.
+ContactGroups groups_of(const ExactMesh& a, const ExactMesh& b, const MeetingBoxes& meeting, bool one_group) {
   const std::array<const ExactMesh*, 2> mesh{&a, &b};
-  const MeetingBoxes meeting = meeting_boxes(a, b, given);
   const auto& faces = meeting.faces;
   // The pairs of boxes that meet join their faces.
   const auto na = std::uint32_t(faces[0].size()), count = meeting.count();
@@ -142,6 +140,12 @@ ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearF
     }
   }
   return out;
+}
+
+}  // namespace
+
+ContactGroups contact_groups(const ExactMesh& a, const ExactMesh& b, const NearFaces& given, bool one_group) {
+  return groups_of(a, b, meeting_boxes(a, b, given), one_group);
 }
 
 namespace {
@@ -276,7 +280,7 @@ struct NodeMaps {
 };
 constexpr std::size_t kNoNode = SIZE_MAX;
 
-NodeMaps node_maps(const Nodes& nodes) {
+NodeMaps node_maps(Nodes&& nodes) {
   NodeMaps maps;
   std::size_t count = 0;
   for (const auto& at : nodes.at)
@@ -286,7 +290,7 @@ NodeMaps node_maps(const Nodes& nodes) {
     maps.vertex_of[i].assign(count, V());
     for (const auto& [node, v] : nodes.at[i]) maps.node_of[i][v.idx()] = node, maps.vertex_of[i][node] = v;
   }
-  maps.nearest = nodes.nearest;
+  maps.nearest = std::move(nodes.nearest);
   maps.nearest.resize(count);
   return maps;
 }
@@ -319,7 +323,7 @@ NodeMaps corefine_group(Operand& oa, Operand& ob, std::size_t g, bool check_self
   PMP::corefine(pa.mesh, pb.mesh,
                 CGAL::parameters::edge_is_constrained_map(pa.on_other).throw_on_self_intersection(check_self_intersections).visitor(visitor),
                 CGAL::parameters::edge_is_constrained_map(pb.on_other));
-  return node_maps(nodes);
+  return node_maps(std::move(nodes));
 }
 
 // Per slot of `o`, the side of the other mesh's volume its patch lies on: from one edge of the
@@ -589,10 +593,8 @@ class CrowdedFaces {
   std::vector<std::uint8_t>* near_ = nullptr;
 };
 
-}  // namespace
-
-Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const NearFaces& given) {
-  const MeetingBoxes meeting = meeting_boxes(a, b, given);
+// without_crowded_faces() from the meshes' meeting boxes.
+Uncrowded split_crowded(const ExactMesh& a, const ExactMesh& b, const NearFaces& given, const MeetingBoxes& meeting) {
   const std::array<const ExactMesh*, 2> mesh{&a, &b};
   const auto na = std::uint32_t(meeting.faces[0].size());
   Uncrowded out;
@@ -612,16 +614,25 @@ Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const Ne
   return out;
 }
 
+}  // namespace
+
+Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const NearFaces& given) {
+  return split_crowded(a, b, given, meeting_boxes(a, b, given));
+}
+
 std::optional<ExactMesh> union_near_contact(const ExactMesh& a_in, const ExactMesh& b_in, bool check_self_intersections, const NearFaces& near_in,
                                             Threads threads, CoreClaims* claims, std::vector<NearestPoint>* nearest) {
-  const Uncrowded uncrowded = without_crowded_faces(a_in, b_in, near_in);
+  const MeetingBoxes meeting = meeting_boxes(a_in, b_in, near_in);
+  const Uncrowded uncrowded = split_crowded(a_in, b_in, near_in, meeting);
   const ExactMesh& a = uncrowded.mesh[0] ? *uncrowded.mesh[0] : a_in;
   const ExactMesh& b = uncrowded.mesh[1] ? *uncrowded.mesh[1] : b_in;
   NearFaces near = near_in;
   for (int i = 0; i < 2; ++i)
     if (uncrowded.mesh[i] && !uncrowded.near[i].empty()) near[i] = &uncrowded.near[i];
-  // CGAL's self-intersection test sees the faces of one corefinement only: one group then.
-  const ContactGroups groups = contact_groups(a, b, near, check_self_intersections);
+  // CGAL's self-intersection test sees the faces of one corefinement only: one group then. The
+  // boxes are compared again only where faces were split.
+  const ContactGroups groups = uncrowded.mesh[0] || uncrowded.mesh[1] ? contact_groups(a, b, near, check_self_intersections)
+                                                                      : groups_of(a, b, meeting, check_self_intersections);
   Operand oa{a, groups.of[0], {}, {}, {}}, ob{b, groups.of[1], {}, {}, {}};
   if (!build_parts(oa, groups.count) || !build_parts(ob, groups.count)) return std::nullopt;
   std::vector<NodeMaps> maps(groups.count);
@@ -633,9 +644,9 @@ std::optional<ExactMesh> union_near_contact(const ExactMesh& a_in, const ExactMe
   auto side_a = sides_of_patches(oa, ob, 0, maps);
   auto side_b = side_a ? sides_of_patches(ob, oa, 1, maps) : std::nullopt;
   if (!side_b) return std::nullopt;
-  const Soup soup = kept_faces({&oa, &ob}, {std::move(*side_a), std::move(*side_b)}, maps);
+  Soup soup = kept_faces({&oa, &ob}, {std::move(*side_a), std::move(*side_b)}, maps);
   auto mesh = closed_halfedge_mesh<ExactMesh>(soup.points.size(), soup.triangles, [&](std::size_t v) { return soup.points[v]; });
-  if (mesh && nearest) *nearest = soup.nearest;  // its vertices are the soup's points, in order
+  if (mesh && nearest) *nearest = std::move(soup.nearest);  // its vertices are the soup's points, in order
   return mesh;
 }
 

@@ -539,7 +539,7 @@ TEST(Validation, PartsClaimedByAnyThreadsFindTheSamePairs) {
 }
 
 // A mesh whose triangles are scattered through the file is tested in spatial order (see
-// SpatialOrder), and its pairs come back by the file's numbers: the same pairs as of the mesh in a
+// in_spatial_order), and its pairs come back by the file's numbers: the same pairs as of the mesh in a
 // local order, renumbered by the shuffle.
 TEST(Validation, AScatteredMeshGivesItsPairsByItsOwnNumbers) {
   const auto local = merged(merged(uv_sphere({0, 0, 0}, 1, 8, 12), uv_sphere({0.7, 0.2, 0.1}, 1, 8, 12)), box({-0.2, -0.3, -1.5}, {0.4, 0.3, 1.5}));
