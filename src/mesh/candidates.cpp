@@ -2,6 +2,7 @@
 #include <cutcell/parallel.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <utility>
 
 namespace cutcell::mesh {
@@ -17,18 +18,67 @@ struct Scanner {
   Vec3 tol;  // margin per axis: far above the round-off of a constructed section point
   std::vector<CellTriangle>& out;
   const std::vector<CornerCells>& corner_cells;
+  std::array<std::int64_t, 3> stride;  // of cell ids along each axis
 
   std::int64_t clamp_cell(int a, std::int64_t i) const { return std::clamp<std::int64_t>(i, 0, grid.dims[a] - 1); }
   std::int64_t lo_cell(int a, double x) const { return clamp_cell(a, grid.cell_of(a, x - tol[a])); }
   std::int64_t hi_cell(int a, double x) const { return clamp_cell(a, grid.cell_of(a, x + tol[a])); }
 
-  std::vector<CellId> cells;  // of the triangle being scanned
+  // The cells of the triangle being scanned. Most triangles span a few cells a side: their cells
+  // are bits of a mask over the block of cells their box (with the margin) meets, which gives them
+  // in order without repeats, where a list of them (each cell pushed about six times) needed a
+  // sort. A triangle with a larger block, or a push outside it (round-off at the margin's edge),
+  // takes the list.
+  std::vector<CellId> cells;
+  std::array<std::int64_t, 3> block_low{}, block_size{}, block_stride{};
+  std::uint64_t mask = 0;
+  bool in_mask = false, strayed = false;
 
-  void push(std::array<std::int64_t, 3> c, std::uint32_t) { cells.push_back(grid.cell_id(c[0], c[1], c[2])); }
+  // Cell (i_a, i_b, i_c) on axes a, b, c (a permutation). Indices as arguments: an index array
+  // written an element at a time and read whole stalled every push on store forwarding (a fifth
+  // of the scan).
+  void add(int a, std::int64_t ia, int b, std::int64_t ib, int c, std::int64_t ic) {
+    if (!in_mask) {
+      cells.push_back(ia * stride[a] + ib * stride[b] + ic * stride[c]);
+      return;
+    }
+    const std::uint64_t da = std::uint64_t(ia - block_low[a]), db = std::uint64_t(ib - block_low[b]), dc = std::uint64_t(ic - block_low[c]);
+    if (da >= std::uint64_t(block_size[a]) || db >= std::uint64_t(block_size[b]) || dc >= std::uint64_t(block_size[c])) {
+      strayed = true;
+      return;
+    }
+    mask |= std::uint64_t(1) << (da * block_stride[a] + db * block_stride[b] + dc * block_stride[c]);
+  }
+
+  // The block of cells the triangle's box (with the margin) meets; false when it has more than 64.
+  bool start_block(const TriangleMesh& mesh, std::uint32_t t) {
+    const Tri& tri = mesh.triangles[t];
+    for (int a = 0; a < 3; ++a) {
+      const auto [least, most] = std::minmax({mesh.vertices[tri[0]][a], mesh.vertices[tri[1]][a], mesh.vertices[tri[2]][a]});
+      block_low[a] = lo_cell(a, least);
+      block_size[a] = hi_cell(a, most) - block_low[a] + 1;
+    }
+    block_stride = {1, block_size[0], block_size[0] * block_size[1]};
+    mask = 0;
+    strayed = false;
+    return in_mask = block_stride[2] * block_size[2] <= 64;
+  }
+
+  // Bit order is cell order: x fastest, then y, then z, in the block as in the grid.
+  void push_block_cells(std::uint32_t t) {
+    const std::uint64_t row_bits = (std::uint64_t(2) << (block_size[0] - 1)) - 1;  // block_size[0] may be 64
+    std::uint64_t rest = mask;
+    for (std::int64_t k = block_low[2]; rest; ++k)
+      for (std::int64_t j = block_low[1]; j < block_low[1] + block_size[1] && rest; ++j) {
+        const CellId row = grid.cell_id(block_low[0], j, k);
+        for (std::uint64_t m = rest & row_bits; m; m &= m - 1) out.push_back({std::uint32_t(row + std::countr_zero(m)), t});
+        rest = block_size[0] == 64 ? 0 : rest >> block_size[0];
+      }
+  }
 
   // Section segment s0-s1 on plane p of axis a: mark the cells on both sides of every face the
   // segment may pass through.
-  void scan_segment(int a, std::int64_t p, const Vec3& s0, const Vec3& s1, std::uint32_t t) {
+  void scan_segment(int a, std::int64_t p, const Vec3& s0, const Vec3& s1) {
     const int b = next_axis(a), c = next_axis(b);
     const std::int64_t j0 = lo_cell(b, std::min(s0[b], s1[b])), j1 = hi_cell(b, std::max(s0[b], s1[b]));
     const double db = s1[b] - s0[b];
@@ -44,18 +94,21 @@ struct Scanner {
       const double c0 = s0[c] + t0 * (s1[c] - s0[c]), c1 = s0[c] + t1 * (s1[c] - s0[c]);
       const std::int64_t k0 = lo_cell(c, std::min(c0, c1)), k1 = hi_cell(c, std::max(c0, c1));
       for (std::int64_t k = k0; k <= k1; ++k) {
-        std::array<std::int64_t, 3> cell{};
-        cell[b] = j, cell[c] = k;
         for (std::int64_t side : {p - 1, p})
-          if (side >= 0 && side < grid.dims[a]) {
-            cell[a] = side;
-            push(cell, t);
-          }
+          if (side >= 0 && side < grid.dims[a]) add(a, side, b, j, c, k);
       }
     }
   }
 
   void scan_triangle(const TriangleMesh& mesh, std::uint32_t t) {
+    if (start_block(mesh, t)) {
+      scan_cells(mesh, t);
+      if (!strayed) {
+        push_block_cells(t);
+        return;
+      }
+      in_mask = false;
+    }
     cells.clear();
     scan_cells(mesh, t);
     std::sort(cells.begin(), cells.end());
@@ -67,7 +120,7 @@ struct Scanner {
     const Tri& tri = mesh.triangles[t];
     const Vec3* v[3] = {&mesh.vertices[tri[0]], &mesh.vertices[tri[1]], &mesh.vertices[tri[2]]};
     const CornerCells* n[3] = {&corner_cells[tri[0]], &corner_cells[tri[1]], &corner_cells[tri[2]]};
-    for (int k = 0; k < 3; ++k) push({clamp_cell(0, (*n[k])[0]), clamp_cell(1, (*n[k])[1]), clamp_cell(2, (*n[k])[2])}, t);
+    for (int k = 0; k < 3; ++k) add(0, clamp_cell(0, (*n[k])[0]), 1, clamp_cell(1, (*n[k])[1]), 2, clamp_cell(2, (*n[k])[2]));
     for (int a = 0; a < 3; ++a) {
       const auto& plane = grid.plane[a];
       // Planes the perturbed triangle crosses: lo < P <= hi for its least and most coordinates,
@@ -86,7 +139,7 @@ struct Scanner {
           ends[m] = u + s * (w - u);
           ends[m++][a] = P;
         }
-        if (m == 2) scan_segment(a, p, ends[0], ends[1], t);
+        if (m == 2) scan_segment(a, p, ends[0], ends[1]);
       }
     }
   }
@@ -163,7 +216,7 @@ Buffer<CellTriangle> find_candidates(const Grid& grid, const TriangleMesh& mesh,
   const auto bounds = chunk_bounds(mesh.triangles.size(), 4096);
   std::vector<std::vector<CellTriangle>> parts(bounds.size() - 1);
   parallel_fill(parts, threads, [&](std::size_t c, std::vector<CellTriangle>& part) {
-    Scanner scanner{grid, tol, part, corner_cells, {}};
+    Scanner scanner{grid, tol, part, corner_cells, {1, grid.dims[0], grid.dims[0] * grid.dims[1]}, {}};
     for (std::size_t t = bounds[c]; t < bounds[c + 1]; ++t) scanner.scan_triangle(mesh, std::uint32_t(t));
   });
   // Each (cell, triangle) pair is unique already (triangles dedupe their own cells).

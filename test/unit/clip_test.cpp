@@ -83,13 +83,31 @@ TEST(Clip, EdgePointSideFromItsValueAgreesWithTheExactPredicate) {
 }
 
 // The scan conversion's candidates: strictly sorted by cell, then triangle, the same for any
-// number of threads, and every cell a triangle reaches (by the exact clip) among them. The grid
-// has more than 2^8 cells, so the pairs go through several buckets with bits left to sort.
-TEST(Candidates, SortedConservativeAndTheSameForAnyThreads) {
+// number of threads, and every cell a triangle reaches (by the exact clip) among them. The grids
+// have more than 2^8 cells, so the pairs go through several buckets with bits left to sort; on the
+// coarse one the triangles' blocks of cells have at most 64 (their cells are a mask's bits), on the
+// fine one most have more (a list of cells, sorted).
+class Candidates : public ::testing::TestWithParam<double> {};
+
+TEST_P(Candidates, SortedConservativeAndTheSameForAnyThreads) {
   const Body body = test::make_body(test::transformed(test::torus({0, 0, 0}, 1.0, 0.35, 12, 20), test::rotation({1, 2, 3}, 0.7), {0.01, -0.02, 0.03}));
   TriangleMesh mesh = body.mesh;
   mesh::prepare_normal_signs(mesh, 1);
-  const Grid g = grid_from({-1.6, -1.6, -1.6}, {0.13, 0.11, 0.17}, {25, 30, 19});
+  const double scale = GetParam();
+  const auto cells = [&](double span, double h) { return std::int64_t(std::ceil(span / (h * scale))); };
+  const Grid g = grid_from({-1.6, -1.6, -1.6}, {0.13 * scale, 0.11 * scale, 0.17 * scale}, {cells(3.25, 0.13), cells(3.3, 0.11), cells(3.23, 0.17)});
+  std::size_t small_blocks = 0;
+  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+    std::int64_t block = 1;
+    for (int a = 0; a < 3; ++a) {
+      const auto& tri = mesh.triangles[t];
+      const auto [least, most] = std::minmax({mesh.vertices[tri[0]][a], mesh.vertices[tri[1]][a], mesh.vertices[tri[2]][a]});
+      block *= g.cell_of(a, most) - g.cell_of(a, least) + 1;
+    }
+    small_blocks += block <= 64;
+  }
+  if (scale == 1) EXPECT_GT(small_blocks, 9 * mesh.triangles.size() / 10) << "most blocks are small on the coarse grid";
+  else EXPECT_LT(small_blocks, mesh.triangles.size() / 10) << "most blocks are large on the fine grid";
   const auto one = mesh::find_candidates(g, mesh, 1);
   ASSERT_GT(one.size(), 1000u);
   for (std::size_t i = 1; i < one.size(); ++i) ASSERT_TRUE(one[i - 1] < one[i]) << "pair " << i << " out of order";
@@ -102,9 +120,15 @@ TEST(Candidates, SortedConservativeAndTheSameForAnyThreads) {
   std::size_t reached = 0;
   for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto view = mesh::TriangleView::of(mesh, t);
-    for (std::int64_t k = 0; k < g.dims[2]; ++k)
-      for (std::int64_t j = 0; j < g.dims[1]; ++j)
-        for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+    // The cells of its box and one more on each side: no cell farther away can hold a point of it.
+    std::array<std::int64_t, 3> from{}, to{};
+    for (int a = 0; a < 3; ++a) {
+      const auto [least, most] = std::minmax({(*view.corner[0])[a], (*view.corner[1])[a], (*view.corner[2])[a]});
+      from[a] = std::max<std::int64_t>(0, g.cell_of(a, least) - 1), to[a] = std::min(g.dims[a] - 1, g.cell_of(a, most) + 1);
+    }
+    for (std::int64_t k = from[2]; k <= to[2]; ++k)
+      for (std::int64_t j = from[1]; j <= to[1]; ++j)
+        for (std::int64_t i = from[0]; i <= to[0]; ++i) {
           if (!mesh::clip_triangle_to_cell(g, view, {i, j, k}, poly, scratch)) continue;
           ++reached;
           const mesh::CellTriangle pair{std::uint32_t(g.cell_id(i, j, k)), t};
@@ -114,6 +138,8 @@ TEST(Candidates, SortedConservativeAndTheSameForAnyThreads) {
   EXPECT_GE(one.size(), reached);
   EXPECT_LT(one.size(), 2 * reached) << "the scan stays close to the cells reached";
 }
+
+INSTANTIATE_TEST_SUITE_P(CoarseAndFine, Candidates, ::testing::Values(1.0, 0.25));
 
 }  // namespace
 }  // namespace cutcell
