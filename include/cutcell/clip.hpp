@@ -52,6 +52,11 @@ class InlineVector {
     if (size_ == N) throw std::logic_error("InlineVector: more than its capacity");
     data_[size_++] = v;
   }
+  // The next element, as it was, for the caller to write in place.
+  T& push_back_slot() {
+    if (size_ == N) throw std::logic_error("InlineVector: more than its capacity");
+    return data_[size_++];
+  }
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
   T& operator[](std::size_t i) { return data_[i]; }

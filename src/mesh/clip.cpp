@@ -18,6 +18,19 @@ std::pair<const Vec3*, const Vec3*> canonical_edge(const TriangleView& t, int e)
   return {t.corner[s], t.corner[u]};
 }
 
+// Written coordinate by coordinate into its place: a point built on the stack with coordinate a
+// then stored by index, and copied whole, stalled the copy on store forwarding.
+void set_edge_point(const TriangleView& t, int edge, int a, double A, Vec3& p) {
+  auto [e0, e1] = canonical_edge(t, edge);
+  const Vec3 &v0 = *e0, &v1 = *e1;
+  if (v0[a] == A || v1[a] == A) {
+    p = v0[a] == A ? v0 : v1;
+    return;
+  }
+  const double s = (A - v0[a]) / (v1[a] - v0[a]);
+  for (int k = 0; k < 3; ++k) p[k] = k == a ? A : v0[k] + s * (v1[k] - v0[k]);
+}
+
 int compare_planes(double value, double Q) { return value > Q ? 1 : -1; }
 
 int side_of(const TriangleView& t, const ClipVertex& v, int q, double Q) {
@@ -38,26 +51,30 @@ int side_of(const TriangleView& t, const ClipVertex& v, int q, double Q) {
   return 0;
 }
 
-ClipVertex intersection(const TriangleView& t, const EdgeSupport& s, int q, double Q) {
-  ClipVertex v;
+// Written in place, field by field: a vertex built on the stack with one coordinate stored by
+// index, then copied whole, stalled the copy on store forwarding (a third of the clipping passes'
+// time).
+void set_intersection(const TriangleView& t, const EdgeSupport& s, int q, double Q, ClipVertex& v) {
   if (s.plane_axis < 0) {
     v.kind = ClipVertex::kEdge;
     v.index = s.index;
     v.axis1 = std::int8_t(q);
+    v.axis2 = 0;
     v.value1 = Q;
-    v.p = edge_point(t, s.index, q, Q);
+    v.value2 = 0;
+    set_edge_point(t, s.index, q, Q, v.p);
   } else {
     v.kind = ClipVertex::kLine;
+    v.index = 0;
     int a = s.plane_axis, b = q;
     double A = s.value, B = Q;
     if (b < a) std::swap(a, b), std::swap(A, B);
     v.axis1 = std::int8_t(a), v.axis2 = std::int8_t(b);
     v.value1 = A, v.value2 = B;
-    v.p[a] = A;
-    v.p[b] = B;
-    v.p[3 - a - b] = line_point_coordinate(t, a, A, b, B);
+    const double C = line_point_coordinate(t, a, A, b, B);
+    const auto coordinate = [&](int k) { return k == a ? A : k == b ? B : C; };
+    v.p = {coordinate(0), coordinate(1), coordinate(2)};
   }
-  return v;
 }
 
 // Keeps the part of `in` on side `keep` of the perturbed plane q = Q.
@@ -78,7 +95,7 @@ void clip_by_plane(const TriangleView& t, const ClippedPolygon& in, int q, doubl
       out.supports.push_back(s);
     }
     if (cur_in != next_in) {
-      out.vertices.push_back(intersection(t, s, q, Q));
+      set_intersection(t, s, q, Q, out.vertices.push_back_slot());
       out.supports.push_back(cur_in ? EdgeSupport{std::int8_t(q), 0, Q} : s);
     }
     cur_side = next_side;
@@ -99,13 +116,8 @@ void prepare_normal_signs(TriangleMesh& mesh, Threads threads) {
 }
 
 Vec3 edge_point(const TriangleView& t, int edge, int a, double A) {
-  auto [e0, e1] = canonical_edge(t, edge);
-  const Vec3 &v0 = *e0, &v1 = *e1;
-  if (v0[a] == A) return v0;
-  if (v1[a] == A) return v1;
-  const double s = (A - v0[a]) / (v1[a] - v0[a]);
-  Vec3 p = v0 + s * (v1 - v0);
-  p[a] = A;
+  Vec3 p;
+  set_edge_point(t, edge, a, A, p);
   return p;
 }
 
