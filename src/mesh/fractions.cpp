@@ -230,7 +230,7 @@ class CellBuilder {
     Vec3 s{0, 0, 0};
     for (std::size_t k = 0; k < n; ++k) {
       const Vec3 q0 = poly.vertices[k].p - low;
-      const Vec3 q1 = poly.vertices[(k + 1) % n].p - low;
+      const Vec3 q1 = poly.vertices[k + 1 == n ? 0 : k + 1].p - low;  // not %: a division a vertex showed
       s = s + 0.5 * cross(q0, q1);
       const EdgeSupport& sup = poly.supports[k];
       if (green && sup.plane_axis >= 0 && sup.value == low[sup.plane_axis]) {

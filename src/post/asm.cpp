@@ -43,7 +43,7 @@ void clip(const Poly& in, const Plane& plane, Poly& out) {
   out.clear();
   for (std::size_t k = 0; k < in.size(); ++k) {
     const Vec3& p = in[k];
-    const Vec3& q = in[(k + 1) % in.size()];
+    const Vec3& q = in[k + 1 == in.size() ? 0 : k + 1];
     const double dp = plane.at(p), dq = plane.at(q);
     if (dp <= 0) out.push_back(p);
     if ((dp <= 0) != (dq <= 0)) out.push_back(p + (dp / (dp - dq)) * (q - p));

@@ -46,7 +46,7 @@ double LevelFiller::cell_volume_below(CellId c, double level) const {
       clipped.clear();
       for (std::uint32_t k = 0; k < face.point_count; ++k) {
         const Vec3& p = mesh_.points[face.first_point + k];
-        const Vec3& q = mesh_.points[face.first_point + (k + 1) % face.point_count];
+        const Vec3& q = mesh_.points[face.first_point + (k + 1 == face.point_count ? 0 : k + 1)];
         const bool pin = p[a] <= level, qin = q[a] <= level;
         if (pin) clipped.push_back(p);
         if (pin != qin) clipped.push_back(p + ((level - p[a]) / (q[a] - p[a])) * (q - p));
