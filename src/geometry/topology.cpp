@@ -14,6 +14,9 @@
 #include <map>
 #include <numbers>
 #include <numeric>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <span>
 #include <sstream>
 
@@ -149,13 +152,24 @@ class ExactVolume {
     auto& sum = (x.negative != y.negative) != (z.negative != subtract) ? minus : plus;
     unsigned char carry = 0;
     std::size_t w = std::size_t(limb);
+#pragma GCC unroll 4
     for (int k = 0; k < 4; ++k, ++w) carry = add_with_carry(sum[w], p[k], carry);
     for (; carry; ++w) carry = add_with_carry(sum[w], 0, carry);
   }
+  // Not through a 128-bit sum: GCC kept that in memory, written as two words and read back as one,
+  // which stalled on store forwarding (a third of the sum's time). On x86-64 the words' additions
+  // chain their carries as the instruction set does.
   static unsigned char add_with_carry(std::uint64_t& into, std::uint64_t value, unsigned char carry) {
-    const u128_t total = u128_t(into) + value + carry;
-    into = std::uint64_t(total);
-    return static_cast<unsigned char>(total >> 64);
+#if defined(__x86_64__)
+    unsigned long long total;
+    carry = _addcarry_u64(carry, into, value, &total);
+    into = total;
+    return carry;
+#else
+    const std::uint64_t partial = into + value, total = partial + carry;
+    into = total;
+    return static_cast<unsigned char>((partial < value) | (total < partial));
+#endif
   }
   static mpz_class to_mpz(const std::vector<std::uint64_t>& limbs) {
     mpz_class z;
