@@ -37,9 +37,9 @@ void check_finite(const Vec3& v, const std::string& source, std::size_t facet) {
 // skipped: orientation comes from the winding), checked finite.
 Vec3 binary_corner(const char* rec, int c, const std::string& source, std::uint64_t facet) {
   const char* p = rec + 12 + 12 * c;
-  Vec3 v{read_f32_le(p), read_f32_le(p + 4), read_f32_le(p + 8)};
+  // -0.0 becomes +0.0; the point built whole (see welded_position)
+  const Vec3 v{double(read_f32_le(p)) + 0.0, double(read_f32_le(p + 4)) + 0.0, double(read_f32_le(p + 8)) + 0.0};
   check_finite(v, source, facet);
-  for (double& x : v) x += 0.0;  // -0.0 becomes +0.0
   return v;
 }
 

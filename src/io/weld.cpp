@@ -12,10 +12,9 @@ Welder::Welder(std::string source, std::size_t facets_expected) : source_(std::m
 }
 
 namespace {
-Vec3 welded_position(Vec3 v) {
-  for (double& x : v) x += 0.0;  // -0.0 welds with 0.0, and is stored as 0.0
-  return v;
-}
+// -0.0 welds with 0.0, and is stored as 0.0. Built whole: the coordinates changed one by one in
+// place and the point then read whole stalled on store forwarding.
+Vec3 welded_position(const Vec3& v) { return {v[0] + 0.0, v[1] + 0.0, v[2] + 0.0}; }
 }  // namespace
 
 // The two ways of adding facets number vertices differently (by position here, by listed point

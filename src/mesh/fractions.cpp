@@ -245,15 +245,21 @@ class CellBuilder {
   Vec3 low_corner(const std::array<std::int64_t, 3>& idx) const { return {grid_.plane[0][idx[0]], grid_.plane[1][idx[1]], grid_.plane[2][idx[2]]}; }
 
   // Stores a body face of cell `rec` and adds it to the record's sums. `on_face`: it lies in a
-  // face plane of the cell.
-  void add_face(CellClip& rec, ClipChunk& chunk, const BodyFace& face, double p_dot_s, bool on_face, double face_scale) const {
+  // face plane of the cell. Written field by field in its place: a face built on the stack a
+  // field at a time and copied whole stalled the copy on store forwarding.
+  void add_face(CellClip& rec, ClipChunk& chunk, std::uint64_t first_point, const Vec3& vector_area, std::uint32_t triangle,
+                std::uint32_t point_count, double p_dot_s, bool on_face, double face_scale) const {
     if (chunk.next_face == chunk.faces_end) throw std::logic_error("more body faces in a clip chunk than its room");
-    faces_[chunk.next_face++] = face;
+    BodyFace& face = faces_[chunk.next_face++];
+    face.first_point = first_point;
+    face.vector_area = vector_area;
+    face.triangle = triangle;
+    face.point_count = point_count;
     ++rec.face_count;
     rec.three_v += p_dot_s;
     rec.magnitude += std::abs(p_dot_s);
-    rec.closure = rec.closure + face.vector_area;
-    if (!on_face && norm(face.vector_area) > 1e-13 * face_scale) rec.cut = true;
+    rec.closure = rec.closure + vector_area;
+    if (!on_face && norm(vector_area) > 1e-13 * face_scale) rec.cut = true;
   }
 
   void check_point_room(const ClipChunk& chunk, std::size_t n) const {
@@ -295,9 +301,10 @@ class CellBuilder {
       if (!clip_triangle_to_cell(grid_, t, idx, poly, scratch)) continue;
       rec.has_low = true;
       check_point_room(chunk, poly.vertices.size());
-      BodyFace face{chunk.next_point, {}, tri, std::uint32_t(poly.vertices.size())};
-      face.vector_area = sum_polygon(poly, low, &rec.green, &chunk.next_point);
-      add_face(rec, chunk, face, dot(poly.vertices[0].p - low, face.vector_area), coplanar_axis(t, low) >= 0, face_scale);
+      const std::uint64_t first_point = chunk.next_point;
+      const Vec3 s = sum_polygon(poly, low, &rec.green, &chunk.next_point);
+      add_face(rec, chunk, first_point, s, tri, std::uint32_t(poly.vertices.size()), dot(poly.vertices[0].p - low, s), coplanar_axis(t, low) >= 0,
+               face_scale);
     }
     rec.degenerate |= geometry::thread_exact_count() != exact_before;
     for (std::size_t k = w; k < we; ++k) {
@@ -307,10 +314,10 @@ class CellBuilder {
       const Vec3 from_low = low_corner(grid_.cell_index(from.cell));
       const ClippedPolygon& p = handed.polygon;
       check_point_room(chunk, p.vertices.size());
-      BodyFace face{chunk.next_point, {}, from.triangle, std::uint32_t(p.vertices.size())};
-      const Vec3 s = face.vector_area = sum_polygon(p, from_low, nullptr, &chunk.next_point);
+      const std::uint64_t first_point = chunk.next_point;
+      const Vec3 s = sum_polygon(p, from_low, nullptr, &chunk.next_point);
       const double p_dot_s = dot(p.vertices[0].p - from_low, s) + grid_.spacing[handed.axis] * s[handed.axis];
-      add_face(rec, chunk, face, p_dot_s, true, face_scale);
+      add_face(rec, chunk, first_point, s, from.triangle, std::uint32_t(p.vertices.size()), p_dot_s, true, face_scale);
     }
     if (rec.has_low || rec.face_count > 0) {
       if (chunk.next_cell == chunk.cells_end) throw std::logic_error("more cells in a clip chunk than its room");
