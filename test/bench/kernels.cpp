@@ -135,4 +135,16 @@ BENCHMARK(BM_CastingUnion)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// The CLI's heap policy (src/cli/large_pages.cpp): freed blocks stay for reuse. Without it every
+// iteration's large blocks were fresh pages from the kernel, whose first touch on the virtual
+// machines this runs on costs up to 1.5 ms a MB: the self-intersection kernel measured 25-46 ms
+// for the same work, as the host's state went.
+int main(int argc, char** argv) {
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
