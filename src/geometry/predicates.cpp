@@ -99,15 +99,27 @@ int PlaneFilter::side(const Vec3& d) const {
 
 int orient3d_filtered(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) { return PlaneFilter(a, b, c).side(d); }
 
-int orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
-  const int s = orient2d_filtered(ax, ay, bx, by, cx, cy);
-  if (s != kUndecided) {
-    ++t_counts.filtered;
-    return s;
-  }
+namespace {
+// The exact fallback out of line, so that the filter inlines where orient2d is hot (the line walk
+// calls it three times a line and triangle; as a call it was a quarter of the walk).
+[[gnu::noinline]] int orient2d_by_expansions(double ax, double ay, double bx, double by, double cx, double cy) {
   ++t_counts.exact;
   return orient2d_exact(ax, ay, bx, by, cx, cy);
 }
+[[gnu::always_inline]] inline int orient2d_inline(double ax, double ay, double bx, double by, double cx, double cy) {
+  const double left = (bx - ax) * (cy - ay);
+  const double right = (by - ay) * (cx - ax);
+  const double det = left - right;
+  const double sum = std::abs(left) + std::abs(right);
+  if (std::abs(det) > kOrient2dBound * sum && sum > kTiny) {
+    ++t_counts.filtered;
+    return sign_of(det);
+  }
+  return orient2d_by_expansions(ax, ay, bx, by, cx, cy);
+}
+}  // namespace
+
+int orient2d(double ax, double ay, double bx, double by, double cx, double cy) { return orient2d_inline(ax, ay, bx, by, cx, cy); }
 
 int orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   const int s = orient3d_filtered(a, b, c, d);
@@ -157,7 +169,7 @@ int line_pierces_triangle(const Vec3& p0, const Vec3& p1, const Vec3& p2, const 
     const Vec3& s = *p[e];
     const Vec3& t = *p[(e + 1) % 3];
     // O = O0 - (t_u - s_u) e_v + (t_v - s_v) e_u for the point (B - e_u, C - e_v).
-    int o = orient2d(s[u], s[v], t[u], t[v], B, C);
+    int o = orient2d_inline(s[u], s[v], t[u], t[v], B, C);
     if (o == 0) {
       const int du = sign_of(t[u] - s[u]), dv = sign_of(t[v] - s[v]);
       o = u < v ? first_nonzero(dv, -du) : first_nonzero(-du, dv);

@@ -16,9 +16,13 @@ struct RawCrossing {
   Crossing c;
 };
 
-// First node index whose plane is >= x (nodes at x belong to the + side of the perturbation).
-std::int64_t first_node_at_or_above(const std::vector<double>& plane, double x) {
-  return std::lower_bound(plane.begin(), plane.end(), x) - plane.begin();
+// First node index on axis a whose plane is > x, and the first whose plane is >= x (nodes at x
+// belong to the + side of the perturbation): from cell_of's guess by the spacing, where binary
+// searches of the plane table (four a triangle and axis) took a third of the line walk.
+std::int64_t first_node_above(const Grid& grid, int a, double x) { return grid.cell_of(a, x) + 1; }
+std::int64_t first_node_at_or_above(const Grid& grid, int a, double x) {
+  const std::int64_t i = grid.cell_of(a, x);
+  return i >= 0 && grid.plane[a][std::size_t(i)] == x ? i : i + 1;
 }
 
 // The edge of the line that holds the crossing, decided exactly: the node at plane m lies before
@@ -50,10 +54,8 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::size_t t_begin
       vlo = std::min(vlo, (*t.corner[c])[v]), vhi = std::max(vhi, (*t.corner[c])[v]);
     }
     // A perturbed line at B - e pierces only if lo < B <= hi on both axes.
-    const std::int64_t j0 = std::int64_t(std::upper_bound(grid.plane[u].begin(), grid.plane[u].end(), ulo) - grid.plane[u].begin());
-    const std::int64_t j1 = first_node_at_or_above(grid.plane[u], uhi);
-    const std::int64_t k0 = std::int64_t(std::upper_bound(grid.plane[v].begin(), grid.plane[v].end(), vlo) - grid.plane[v].begin());
-    const std::int64_t k1 = first_node_at_or_above(grid.plane[v], vhi);
+    const std::int64_t j0 = first_node_above(grid, u, ulo), j1 = first_node_at_or_above(grid, u, uhi);
+    const std::int64_t k0 = first_node_above(grid, v, vlo), k1 = first_node_at_or_above(grid, v, vhi);
     for (std::int64_t k = k0; k <= k1 && k <= grid.dims[v]; ++k)
       for (std::int64_t j = j0; j <= j1 && j <= grid.dims[u]; ++j) {
         const double B = grid.plane[u][j], C = grid.plane[v][k];
