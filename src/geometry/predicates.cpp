@@ -9,14 +9,11 @@
 namespace cutcell::geometry {
 namespace {
 
-constexpr double kEps = DBL_EPSILON / 2;  // unit round-off
-// Shewchuk's first-stage bounds, doubled for margin.
-constexpr double kOrient2dBound = 2 * (3.0 + 16.0 * kEps) * kEps;
-constexpr double kOrient3dBound = 2 * (7.0 + 56.0 * kEps) * kEps;
-constexpr double kTiny = 1e-250;  // below this products may be subnormal: go exact
+using filter::kOrient2dBound;
+using filter::kTiny;
+using filter::sign_of;
 
 int sign_of(const mpq_class& q) { return sgn(q); }
-int sign_of(double x) { return (x > 0) - (x < 0); }
 
 // x = b - a, and whether it is exact (Knuth's two-sum error is zero).
 bool exact_difference(double b, double a, double& x) {
@@ -75,26 +72,11 @@ std::uint64_t thread_exact_count() { return t_counts.exact; }
 
 PredicateCounts predicate_counts() { return {g_filtered.load() + t_counts.filtered, g_exact.load() + t_counts.exact}; }
 
-int orient2d_filtered(double ax, double ay, double bx, double by, double cx, double cy) {
-  const double left = (bx - ax) * (cy - ay);
-  const double right = (by - ay) * (cx - ax);
-  const double det = left - right;
-  const double sum = std::abs(left) + std::abs(right);
-  return std::abs(det) > kOrient2dBound * sum && sum > kTiny ? sign_of(det) : kUndecided;
-}
-
 PlaneFilter::PlaneFilter(const Vec3& a, const Vec3& b, const Vec3& c) : a_(a) {
   const Vec3 u = b - a, v = c - a;
   m_ = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
   abs_ = {std::abs(u[1] * v[2]) + std::abs(u[2] * v[1]), std::abs(u[2] * v[0]) + std::abs(u[0] * v[2]),
           std::abs(u[0] * v[1]) + std::abs(u[1] * v[0])};
-}
-
-int PlaneFilter::side(const Vec3& d) const {
-  const Vec3 w = d - a_;
-  const double det = m_[0] * w[0] + m_[1] * w[1] + m_[2] * w[2];
-  const double perm = abs_[0] * std::abs(w[0]) + abs_[1] * std::abs(w[1]) + abs_[2] * std::abs(w[2]);
-  return std::abs(det) > kOrient3dBound * perm && perm > kTiny ? sign_of(det) : kUndecided;
 }
 
 int orient3d_filtered(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) { return PlaneFilter(a, b, c).side(d); }

@@ -5,6 +5,9 @@
 // error bounds) with an exact GMP rational fallback; inputs are doubles, so the fallback is exact.
 #include <cutcell/notation.hpp>
 
+#include <cfloat>
+#include <cmath>
+
 
 namespace cutcell::geometry {
 
@@ -25,7 +28,7 @@ int orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 // The same signs from the floating-point filter alone, kUndecided where it cannot tell (no exact
 // fallback, not counted): for tests that have a cheaper way out than exact arithmetic.
 inline constexpr int kUndecided = 2;
-int orient2d_filtered(double ax, double ay, double bx, double by, double cx, double cy);
+inline int orient2d_filtered(double ax, double ay, double bx, double by, double cx, double cy);  // defined below
 int orient3d_filtered(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 // orient3d_filtered for one plane (a, b, c) and many points d, its cross product computed once.
 class PlaneFilter {
@@ -36,6 +39,32 @@ class PlaneFilter {
  private:
   Vec3 a_, m_, abs_;
 };
+
+// The filters' constants and the filters themselves inline: the self-intersection test calls them
+// a few times a pair, and as calls into another file they were a fifth of its time.
+namespace filter {
+inline constexpr double kEps = DBL_EPSILON / 2;  // unit round-off
+// Shewchuk's first-stage bounds, doubled for margin.
+inline constexpr double kOrient2dBound = 2 * (3.0 + 16.0 * kEps) * kEps;
+inline constexpr double kOrient3dBound = 2 * (7.0 + 56.0 * kEps) * kEps;
+inline constexpr double kTiny = 1e-250;  // below this products may be subnormal: go exact
+inline int sign_of(double x) { return (x > 0) - (x < 0); }
+}  // namespace filter
+
+inline int orient2d_filtered(double ax, double ay, double bx, double by, double cx, double cy) {
+  const double left = (bx - ax) * (cy - ay);
+  const double right = (by - ay) * (cx - ax);
+  const double det = left - right;
+  const double sum = std::abs(left) + std::abs(right);
+  return std::abs(det) > filter::kOrient2dBound * sum && sum > filter::kTiny ? filter::sign_of(det) : kUndecided;
+}
+
+inline int PlaneFilter::side(const Vec3& d) const {
+  const Vec3 w = d - a_;
+  const double det = m_[0] * w[0] + m_[1] * w[1] + m_[2] * w[2];
+  const double perm = abs_[0] * std::abs(w[0]) + abs_[1] * std::abs(w[1]) + abs_[2] * std::abs(w[2]);
+  return std::abs(det) > filter::kOrient3dBound * perm && perm > filter::kTiny ? filter::sign_of(det) : kUndecided;
+}
 
 // Side of the perturbed plane (axis q, value Q) a triangle corner lies on: +1 when coord >= Q.
 inline int corner_side(double coord, double Q) { return coord >= Q ? 1 : -1; }
