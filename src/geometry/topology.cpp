@@ -1,4 +1,3 @@
-#include "geometry/disjoint_sets.hpp"
 #include "geometry/predicates.hpp"
 
 #include <cutcell/error.hpp>
@@ -11,7 +10,6 @@
 #include <stdexcept>
 #include <limits>
 #include <cmath>
-#include <map>
 #include <numbers>
 #include <numeric>
 #if defined(__x86_64__)
@@ -84,7 +82,8 @@ class ExactVolume {
     int lowest = std::numeric_limits<int>::max(), highest = std::numeric_limits<int>::min();
     for (std::size_t i = 0; i < m.vertices.size(); ++i)
       for (int a = 0; a < 3; ++a) {
-        Coordinate& c = coordinates_[i][a] = decomposed(m.vertices[i][a]);
+        Coordinate& c = coordinates_[i][a];
+        decompose(m.vertices[i][a], c);
         if (c.mantissa) lowest = std::min(lowest, c.exponent), highest = std::max(highest, c.exponent);
       }
     lowest_ = lowest > highest ? 0 : lowest;
@@ -118,16 +117,16 @@ class ExactVolume {
     int exponent = 0;
     bool negative = false;
   };
-  static Coordinate decomposed(double x) {
+  // Written in place: a Coordinate built on the stack and copied whole stalled the copy on store
+  // forwarding (most of the constructor's time).
+  static void decompose(double x, Coordinate& c) {
     if (!std::isfinite(x)) throw std::invalid_argument("ExactVolume: a coordinate that is not finite");
     const auto bits = std::bit_cast<std::uint64_t>(x);
     const int field = int((bits >> 52) & 0x7ff);
     const std::uint64_t fraction = bits & ((std::uint64_t(1) << 52) - 1);
-    Coordinate c;
     c.negative = bits >> 63;
     c.mantissa = field ? fraction | (std::uint64_t(1) << 52) : fraction;  // subnormals have no hidden bit
     c.exponent = (field ? field : 1) - 1075;
-    return c;
   }
   // Adds the product x y z (negated if `subtract`) into plus or minus by its sign.
   void add_product(const Coordinate& x, const Coordinate& y, const Coordinate& z, bool subtract, std::vector<std::uint64_t>& plus,
@@ -235,12 +234,19 @@ void check_duplicates(const TriangleMesh& m, const Body& body) {
 }
 // Removes the facets whose corners are exactly collinear (they bound nothing) and returns their
 // facet numbers. Whether the surface is closed without them is decided by the edge check after.
+// All three projections of the normal zero, asked one at a time: the first non-zero one settles
+// it (the signs as one array of bytes were built in memory and read back in a stall).
+bool collinear(const Vec3& p0, const Vec3& p1, const Vec3& p2) {
+  return orient2d(p0[0], p0[1], p1[0], p1[1], p2[0], p2[1]) == 0 && orient2d(p0[1], p0[2], p1[1], p1[2], p2[1], p2[2]) == 0 &&
+         orient2d(p0[2], p0[0], p1[2], p1[0], p2[2], p2[0]) == 0;
+}
+
 std::vector<std::uint32_t> drop_zero_area_facets(TriangleMesh& m) {
   std::vector<std::uint32_t> dropped;
   std::size_t kept = 0;
   for (std::size_t t = 0; t < m.triangles.size(); ++t) {
     const auto& tri = m.triangles[t];
-    if (normal_signs(m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]]) == std::array<std::int8_t, 3>{0, 0, 0}) {
+    if (collinear(m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]])) {
       dropped.push_back(m.facet[t]);
       continue;
     }
@@ -286,15 +292,15 @@ int winding_number(const TriangleMesh& m, const std::vector<std::uint32_t>& face
 // its own (it can only be an inverted part). Other mismatches, such as a shell nested with the same
 // orientation, are ambiguous (a cavity or an overlapping part?) and the classification refuses them.
 // Returns six times the enclosed volume after the flips (exact).
-mpz_class orient_shells(const ExactVolume& exact, TriangleMesh& m, const std::vector<std::uint32_t>& shell_of, const std::string& where,
-                        const WarningSink& warn, BodyCheck& check) {
-  std::map<std::uint32_t, std::vector<std::uint32_t>> shells;
+mpz_class orient_shells(const ExactVolume& exact, TriangleMesh& m, const std::vector<std::uint32_t>& shell_of, std::uint32_t shell_count,
+                        const std::string& where, const WarningSink& warn, BodyCheck& check) {
+  std::vector<std::vector<std::uint32_t>> shells(shell_count);
   for (std::uint32_t t = 0; t < shell_of.size(); ++t) shells[shell_of[t]].push_back(t);
   check.shells = shells.size();
   std::vector<const std::vector<std::uint32_t>*> facets;
   std::vector<int> sign;
   std::vector<mpz_class> volume;
-  for (const auto& [root, f] : shells) {
+  for (const auto& f : shells) {
     facets.push_back(&f);
     volume.push_back(exact.six_volume(f));
     sign.push_back(sgn(volume.back()));
@@ -351,8 +357,6 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
   remove_unused_vertices(m);
   check_duplicates(m, body);
   auto edges = sorted_edges(m);
-  std::vector<std::uint32_t> parent(m.triangles.size());
-  std::iota(parent.begin(), parent.end(), 0u);
   // Neighbours across each edge, and whether they traverse it the same way (then one is flipped).
   struct Link {
     std::uint32_t other;
@@ -392,7 +396,6 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
     const bool same = first.forward == edges[b + 1].forward;
     links[first.tri].add({edges[b + 1].tri, same});
     links[edges[b + 1].tri].add({first.tri, same});
-    join(parent, first.tri, edges[b + 1].tri);
     b = e;
   }
   if (open_edges && !zero_area.empty())
@@ -408,7 +411,10 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
                                   " (a hole in the surface)" + repair_advice(body, "close it before meshing"));
   // Orientation: walk each shell, giving every facet its parity relative to the shell's first;
   // the minority is re-oriented (single flipped facets), a contradiction means no orientation.
+  // The walk numbers the shells too, in the order of their first facets.
   std::vector<std::int8_t> parity(m.triangles.size(), -1);
+  std::vector<std::uint32_t> shell_of(m.triangles.size());
+  std::uint32_t shell_count = 0;
   std::size_t reoriented = 0;
   std::uint32_t first_reoriented = 0;
   for (std::uint32_t seed = 0; seed < m.triangles.size(); ++seed) {
@@ -430,6 +436,8 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
         }
       }
     }
+    for (auto t : shell) shell_of[t] = shell_count;
+    ++shell_count;
     std::size_t odd = 0;
     for (auto t : shell) odd += parity[t];
     const std::int8_t minority = odd * 2 > shell.size() ? 0 : 1;
@@ -445,10 +453,8 @@ BodyCheck check_topology(Body& body, const WarningSink& warn) {
   if (reoriented && warn)
     warn(where + ": re-oriented " + std::to_string(reoriented) + " facet(s) to match their neighbours (first: " + facet(first_reoriented) + ")");
   BodyCheck check;
-  std::vector<std::uint32_t> shell_of(m.triangles.size());
-  for (std::uint32_t t = 0; t < parent.size(); ++t) shell_of[t] = find_root(parent, t);
   const ExactVolume exact(m);
-  check.volume = exact.to_double(orient_shells(exact, m, shell_of, where, warn, check));
+  check.volume = exact.to_double(orient_shells(exact, m, shell_of, shell_count, where, warn, check));
   check.area = surface_area(m);
   if (!(check.volume > 0))
     fail(ErrorKind::BadInput, where + ": the closed surface encloses zero volume");
