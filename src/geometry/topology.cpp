@@ -232,8 +232,6 @@ void check_duplicates(const TriangleMesh& m, const Body& body) {
                                         "or an internal wall)" + repair_advice(body, "remove both"));
     }
 }
-// Removes the facets whose corners are exactly collinear (they bound nothing) and returns their
-// facet numbers. Whether the surface is closed without them is decided by the edge check after.
 // All three projections of the normal zero, asked one at a time: the first non-zero one settles
 // it (the signs as one array of bytes were built in memory and read back in a stall).
 bool collinear(const Vec3& p0, const Vec3& p1, const Vec3& p2) {
@@ -241,6 +239,8 @@ bool collinear(const Vec3& p0, const Vec3& p1, const Vec3& p2) {
          orient2d(p0[2], p0[0], p1[2], p1[0], p2[2], p2[0]) == 0;
 }
 
+// Removes the facets whose corners are exactly collinear (they bound nothing) and returns their
+// facet numbers. Whether the surface is closed without them is decided by the edge check after.
 std::vector<std::uint32_t> drop_zero_area_facets(TriangleMesh& m) {
   std::vector<std::uint32_t> dropped;
   std::size_t kept = 0;
