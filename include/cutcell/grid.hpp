@@ -40,6 +40,13 @@ struct Grid {
     while (i >= 0 && p[std::size_t(i)] > x) --i;
     return i;
   }
+  // The first plane index with plane > x, and the first with plane >= x (the nodes of the lines a
+  // triangle may pierce), from cell_of: binary searches of the table took a third of the line walk.
+  std::int64_t first_plane_above(int a, double x) const { return cell_of(a, x) + 1; }
+  std::int64_t first_plane_at_or_above(int a, double x) const {
+    const std::int64_t i = cell_of(a, x);
+    return i >= 0 && plane[a][std::size_t(i)] == x ? i : i + 1;
+  }
   // Node lines along axis d are indexed by their nodes on the other two axes d+1, d+2.
   std::int64_t line_count(int d) const { return (dims[next_axis(d)] + 1) * (dims[next_axis(next_axis(d))] + 1); }
   std::int64_t line_id(int d, std::int64_t n1, std::int64_t n2) const { return n1 + (dims[next_axis(d)] + 1) * n2; }

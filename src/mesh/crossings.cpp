@@ -16,15 +16,6 @@ struct RawCrossing {
   Crossing c;
 };
 
-// First node index on axis a whose plane is > x, and the first whose plane is >= x (nodes at x
-// belong to the + side of the perturbation): from cell_of's guess by the spacing, where binary
-// searches of the plane table (four a triangle and axis) took a third of the line walk.
-std::int64_t first_node_above(const Grid& grid, int a, double x) { return grid.cell_of(a, x) + 1; }
-std::int64_t first_node_at_or_above(const Grid& grid, int a, double x) {
-  const std::int64_t i = grid.cell_of(a, x);
-  return i >= 0 && grid.plane[a][std::size_t(i)] == x ? i : i + 1;
-}
-
 // The edge of the line that holds the crossing, decided exactly: the node at plane m lies before
 // the crossing iff the crossing is on the + side of the perturbed plane m.
 std::int64_t crossing_interval(const Grid& grid, const TriangleView& t, int d, double B, double C, double guess) {
@@ -53,9 +44,10 @@ void collect_axis(const Grid& grid, const Body& body, int d, std::size_t t_begin
       ulo = std::min(ulo, (*t.corner[c])[u]), uhi = std::max(uhi, (*t.corner[c])[u]);
       vlo = std::min(vlo, (*t.corner[c])[v]), vhi = std::max(vhi, (*t.corner[c])[v]);
     }
-    // A perturbed line at B - e pierces only if lo < B <= hi on both axes.
-    const std::int64_t j0 = first_node_above(grid, u, ulo), j1 = first_node_at_or_above(grid, u, uhi);
-    const std::int64_t k0 = first_node_above(grid, v, vlo), k1 = first_node_at_or_above(grid, v, vhi);
+    // A perturbed line at B - e pierces only if lo < B <= hi on both axes (nodes at a coordinate
+    // belong to the + side of the perturbation).
+    const std::int64_t j0 = grid.first_plane_above(u, ulo), j1 = grid.first_plane_at_or_above(u, uhi);
+    const std::int64_t k0 = grid.first_plane_above(v, vlo), k1 = grid.first_plane_at_or_above(v, vhi);
     for (std::int64_t k = k0; k <= k1 && k <= grid.dims[v]; ++k)
       for (std::int64_t j = j0; j <= j1 && j <= grid.dims[u]; ++j) {
         const double B = grid.plane[u][j], C = grid.plane[v][k];

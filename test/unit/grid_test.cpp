@@ -29,8 +29,8 @@ TEST(Grid, PlaneTablesAndHalfOpenCells) {
   EXPECT_EQ(g.cell_of(0, 1.5), 4);
 }
 
-// cell_of guesses from the spacing and corrects against the plane table: it must agree with a
-// search of the table everywhere, on the planes, one ulp either side, between them and outside,
+// cell_of guesses from the spacing and corrects against the plane table: it (and the first planes
+// above and at or above a coordinate, which come from it) must agree with a search of the table everywhere, on the planes, one ulp either side, between them and outside,
 // on grids whose planes are rounded (origins and spacings that are not binary fractions).
 TEST(Grid, CellOfAgreesWithTheSearchOfThePlaneTable) {
   std::mt19937_64 rng(7);
@@ -45,7 +45,11 @@ TEST(Grid, CellOfAgreesWithTheSearchOfThePlaneTable) {
       std::vector<double> xs{p.front() - 1e9 * h, p.back() + 1e9 * h, -0.0, 0.0, 1e300, -1e300};
       for (double q : p) xs.insert(xs.end(), {q, std::nextafter(q, -1e308), std::nextafter(q, 1e308)});
       for (int k = 0; k < 200; ++k) xs.push_back(p.front() + (unit(rng) * 1.2 - 0.1) * (p.back() - p.front()));
-      for (double x : xs) ASSERT_EQ(g.cell_of(a, x), search(x)) << "trial " << trial << " axis " << a << " x " << x;
+      for (double x : xs) {
+        ASSERT_EQ(g.cell_of(a, x), search(x)) << "trial " << trial << " axis " << a << " x " << x;
+        ASSERT_EQ(g.first_plane_above(a, x), std::upper_bound(p.begin(), p.end(), x) - p.begin()) << "trial " << trial << " x " << x;
+        ASSERT_EQ(g.first_plane_at_or_above(a, x), std::lower_bound(p.begin(), p.end(), x) - p.begin()) << "trial " << trial << " x " << x;
+      }
     }
   }
 }
