@@ -57,9 +57,9 @@ Uncrowded without_crowded_faces(const ExactMesh& a, const ExactMesh& b, const Ne
 // The union of `a` and `b` (each closed, oriented, a 2-manifold without pinched vertices, free of
 // self-intersections where it is near the other), their crowded faces split first (see
 // without_crowded_faces, which changes the triangles but not the union): each group of contact_groups() is corefined by
-// CGAL, the groups side by side on `threads` (the casting set's contact is two clusters: the
-// plate's top with the bosses and ribs, the plate's side and the runner with the gates and the
-// sprue); each patch between intersection edges is classified by exact predicates at one of its
+// CGAL, the groups side by side on `threads` (the casting set's contact is nine clusters in eight
+// groups once the plate's crowded faces are split; two before: the plate's top with the bosses and
+// ribs, the plate's side and the runner with the gates and the sprue); each patch between intersection edges is classified by exact predicates at one of its
 // intersection edges (or by CGAL's side test of the other mesh where it has none), and the faces
 // far from the other mesh are kept or dropped with the patch they belong to. CGAL's
 // corefine_and_compute_union also filters the boxes of every face and edge of both meshes and

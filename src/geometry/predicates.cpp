@@ -9,7 +9,6 @@
 namespace cutcell::geometry {
 namespace {
 
-using filter::kOrient2dBound;
 using filter::kTiny;
 using filter::sign_of;
 
@@ -89,13 +88,9 @@ namespace {
   return orient2d_exact(ax, ay, bx, by, cx, cy);
 }
 [[gnu::always_inline]] inline int orient2d_inline(double ax, double ay, double bx, double by, double cx, double cy) {
-  const double left = (bx - ax) * (cy - ay);
-  const double right = (by - ay) * (cx - ax);
-  const double det = left - right;
-  const double sum = std::abs(left) + std::abs(right);
-  if (std::abs(det) > kOrient2dBound * sum && sum > kTiny) {
+  if (const int s = orient2d_filtered(ax, ay, bx, by, cx, cy); s != kUndecided) {
     ++t_counts.filtered;
-    return sign_of(det);
+    return s;
   }
   return orient2d_by_expansions(ax, ay, bx, by, cx, cy);
 }
