@@ -1,6 +1,7 @@
 #include <cutcell/threads.hpp>
 
 #include <condition_variable>
+#include <system_error>
 #include <thread>
 
 namespace cutcell {
@@ -19,6 +20,27 @@ struct ThreadPool::Worker {
 };
 
 ThreadPool::ThreadPool() = default;
+
+ThreadPool::ThreadPool(std::size_t helpers) {
+  std::lock_guard lock(mutex_);
+  try {
+    for (std::size_t h = 0; h < helpers; ++h) start_worker();
+  } catch (const std::system_error&) {
+    // Started early only to be ready: the threads that did start serve as usual.
+  }
+}
+
+void ThreadPool::start_worker() {
+  workers_.push_back(std::make_unique<Worker>());
+  Worker& w = *workers_.back();
+  try {
+    w.thread = std::jthread([this, &w] { serve(w); });  // waits for mutex_, held by the caller
+  } catch (...) {
+    workers_.pop_back();  // no thread: the destructor would join none
+    throw;
+  }
+  idle_.push_back(&w);
+}
 
 ThreadPool::~ThreadPool() {
   {
@@ -57,12 +79,7 @@ void ThreadPool::run(std::size_t helpers, const std::function<void()>& helper, c
   if (helpers > 0) {
     std::lock_guard lock(mutex_);
     for (std::size_t h = 0; h < helpers; ++h) {
-      if (idle_.empty()) {
-        workers_.push_back(std::make_unique<Worker>());
-        Worker& w = *workers_.back();
-        w.thread = std::jthread([this, &w] { serve(w); });
-        idle_.push_back(&w);
-      }
+      if (idle_.empty()) start_worker();
       Worker& w = *idle_.back();
       idle_.pop_back();
       w.task = &helper, w.batch = &batch;

@@ -21,6 +21,13 @@ inline int resolve_threads(int requested) {
   return hw ? int(hw) : 1;
 }
 
+// The helpers a command's pool starts before its first stage (ThreadPool(helpers)): one fewer than
+// the threads requested, at most one fewer than the cores (a loop asks for no more helpers than it
+// has chunks, so more threads than cores may never all be used).
+inline std::size_t ready_helpers(int requested) {
+  return std::size_t(std::min(resolve_threads(requested), resolve_threads(0)) - 1);
+}
+
 // `requested` threads (0: all cores) from `pool`, or from a pool of each call's own without one.
 inline Threads threads_from(int requested, ThreadPool* pool) {
   return pool ? Threads(resolve_threads(requested), *pool) : Threads(resolve_threads(requested));

@@ -19,6 +19,12 @@ namespace cutcell {
 class ThreadPool {
  public:
   ThreadPool();
+  // With `helpers` idle threads started at once, so that the first stage's helpers are running
+  // when it hands them work: a thread started there took 0.7-3.4 ms before its first task on this
+  // virtual machine (a halted virtual CPU woken for it), on the self-intersection test's critical
+  // path; one started beside the reading is up by then (0.03 ms). Where the system refuses a
+  // thread, fewer are started: run() starts the rest when it needs them (and reports the refusal).
+  explicit ThreadPool(std::size_t helpers);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
@@ -33,6 +39,7 @@ class ThreadPool {
   struct Batch;
   struct Worker;
   void serve(Worker& w);
+  void start_worker();  // under mutex_: one more idle thread
 
   mutable std::mutex mutex_;
   std::vector<std::unique_ptr<Worker>> workers_;

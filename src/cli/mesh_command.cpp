@@ -1,4 +1,5 @@
 #include <cutcell/error.hpp>
+#include <cutcell/parallel.hpp>
 #include <cutcell/mesher.hpp>
 #include <cutcell/writers.hpp>
 
@@ -126,7 +127,7 @@ int mesh_command(const std::vector<std::string>& args) {
       if (elapsed() >= 1.0) std::fprintf(stderr, "cutcell: [%7.2f s] %s\n", elapsed(), stage.c_str());
     };
   const HeapPad heap_pad = tune_heap_for_reuse_and_growth();
-  ThreadPool pool;  // for reading, meshing and writing
+  ThreadPool pool(ready_helpers(options.settings.threads));  // for reading, meshing and writing
   options.settings.pool = out.pool = &pool;
   MeshResult result = run_mesher(options, reporter);
   if (reporter.progress) reporter.progress("write");

@@ -1,6 +1,7 @@
 // `cutcell fill` and `cutcell asm`: the post-processor's commands.
 #include <cutcell/asm.hpp>
 #include <cutcell/error.hpp>
+#include <cutcell/parallel.hpp>
 #include <cutcell/fill.hpp>
 
 #include "cli/commands.hpp"
@@ -118,7 +119,7 @@ int asm_command(const std::vector<std::string>& args) {
   std::filesystem::create_directories(dir, ec);
   if (!std::filesystem::is_directory(dir)) fail(ErrorKind::BadInput, dir + ": cannot create output folder");
   const HeapPad heap_pad = tune_heap_for_reuse_and_growth();
-  ThreadPool pool;  // for every step
+  ThreadPool pool(ready_helpers(options.threads));  // for every step
   options.pool = &pool;
   const post::ShapeMapper mapper(mesh, options);
   const post::PointWeld weld(mesh.points);

@@ -813,6 +813,22 @@ TEST(Threads, APoolRunsHelpersAtOnceAndKeepsThemForTheNextLoop) {
   EXPECT_EQ(pool.size(), 3u);
 }
 
+// A command's pool starts its helpers before the first stage (ready_helpers: one fewer than the
+// threads asked for, no more than the cores can run), and a loop then uses them, starting none.
+TEST(Threads, APoolStartedWithHelpersUsesThemAndStartsNoMore) {
+  ThreadPool pool(2);
+  EXPECT_EQ(pool.size(), 2u);
+  Meeting all(3);
+  std::atomic<int> met{0};
+  parallel_for(3, Threads(3, pool), [&](std::size_t) { met += all.attend(); });
+  EXPECT_EQ(met, 3);
+  EXPECT_EQ(pool.size(), 2u);
+  EXPECT_EQ(ready_helpers(1), 0u);
+  EXPECT_EQ(ready_helpers(0), std::size_t(resolve_threads(0) - 1));
+  EXPECT_EQ(ready_helpers(1000), std::size_t(resolve_threads(0) - 1));
+  EXPECT_EQ(ThreadPool(0).size(), 0u);
+}
+
 // A task that runs tasks on its own pool (the union beside the self-intersection tests, with a
 // parallel loop inside it) gets new threads when every one is busy, never waits for one.
 TEST(Threads, ATaskOfAPoolRunsTasksOnItWithoutWaiting) {
