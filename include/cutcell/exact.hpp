@@ -21,7 +21,9 @@ class ExactCells {
  public:
   ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const Buffer<mesh::CellTriangle>& candidates);
   ~ExactCells();
-  CellValues compute(CellId cell) const;
+  // The values of `cells` (in increasing order, no repeats), on up to `threads` threads; the
+  // same for any count.
+  std::vector<CellValues> compute(const std::vector<CellId>& cells, Threads threads) const;
 
  private:
   struct Impl;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
 
 namespace cutcell::exact {
 namespace {
@@ -140,24 +141,33 @@ struct ExactCells::Impl {
     return twice / 2 - wall;
   }
 
-  CellValues compute(CellId id) const {
+  // The cells whose pieces the values of cell `id` need: its own, then its upper neighbours' along
+  // x, y, z where it has them (the walls they hand down, the sums on their low faces).
+  template <class F>
+  void for_each_needed(CellId id, F&& f) const {
     const auto idx = grid.cell_index(id);
-    const ExactPieces own = clip(id);
+    f(id);
+    for (int a = 0; a < 3; ++a)
+      if (idx[a] + 1 < grid.dims[a]) f(id + stride[a]);
+  }
+
+  // A cell's values from its own pieces and its upper neighbours' (none where it has no upper
+  // neighbour along that axis).
+  CellValues combine(CellId id, const ExactPieces& own, const std::array<const ExactPieces*, 3>& uppers) const {
+    const auto idx = grid.cell_index(id);
     Q three_v = own.p_dot_s_kept;
     CellValues out;
     for (int a = 0; a < 3; ++a) {
       const int u = next_axis(a), v = next_axis(u);
       const Q h = Q(grid.plane[a][idx[a] + 1]) - grid.plane[a][idx[a]];
       const Q full = (Q(grid.plane[u][idx[u] + 1]) - grid.plane[u][idx[u]]) * (Q(grid.plane[v][idx[v] + 1]) - grid.plane[v][idx[v]]);
-      ExactPieces upper;
-      const bool has_upper = idx[a] + 1 < grid.dims[a];
-      if (has_upper) {
-        upper = clip(id + stride[a]);
+      const ExactPieces* upper = uppers[a];
+      if (upper) {
         // Walls the upper neighbour hands down: in this cell's frame p shifts by h along a.
-        three_v += upper.p_dot_s_moved_down[a] + h * upper.s_moved_down[a];
+        three_v += upper->p_dot_s_moved_down[a] + h * upper->s_moved_down[a];
       }
       const Q lo = face_area(a, idx[a], idx[u], idx[v], &own);
-      const Q hi = face_area(a, idx[a] + 1, idx[u], idx[v], has_upper ? &upper : nullptr);
+      const Q hi = face_area(a, idx[a] + 1, idx[u], idx[v], upper);
       out.af[2 * a] = Q(lo / full).get_d();
       out.af[2 * a + 1] = Q(hi / full).get_d();
       three_v += h * hi;
@@ -167,21 +177,67 @@ struct ExactCells::Impl {
     out.vf = Q(three_v / 3 / volume).get_d();
     return out;
   }
+
+  // Clipping is nearly all of the exact path's time (94% of --verify-exact on the pulley), and a
+  // cell's pieces serve up to four cells: itself and its lower neighbours. So each window of cells
+  // (whole slabs of constant z, about kWindowPieces pieces; a piece holds 13 rationals) clips each
+  // cell it needs once, side by side, and then combines. Only the slab above a window is clipped
+  // again by the next one.
+  static constexpr std::size_t kWindowPieces = 1 << 14;
+  static constexpr std::size_t kPiecesAChunk = 4;  // about 0.2 ms each
+  std::vector<CellValues> compute(const std::vector<CellId>& cells, Threads threads) const {
+    std::vector<CellValues> out(cells.size());
+    const CellId slab = grid.dims[0] * grid.dims[1];
+    std::vector<CellId> needed;
+    for (std::size_t begin = 0, end = 0; begin < cells.size(); begin = end) {
+      needed.clear();
+      while (end < cells.size()) {
+        std::size_t e = end;
+        while (e < cells.size() && cells[e] / slab == cells[end] / slab) ++e;
+        if (end > begin && needed.size() + 4 * (e - end) > kWindowPieces) break;
+        for (std::size_t k = end; k < e; ++k) for_each_needed(cells[k], [&](CellId n) { needed.push_back(n); });
+        end = e;
+      }
+      std::sort(needed.begin(), needed.end());
+      needed.erase(std::unique(needed.begin(), needed.end()), needed.end());
+      std::vector<ExactPieces> pieces(needed.size());
+      const auto piece_bounds = chunk_bounds(needed.size(), kPiecesAChunk);
+      parallel_for(piece_bounds.size() - 1, threads, [&](std::size_t c) {
+        for (std::size_t i = piece_bounds[c]; i < piece_bounds[c + 1]; ++i) pieces[i] = clip(needed[i]);
+      });
+      const auto pieces_of = [&](CellId n) { return &pieces[std::size_t(std::lower_bound(needed.begin(), needed.end(), n) - needed.begin())]; };
+      const auto cell_bounds = chunk_bounds(end - begin, kPiecesAChunk);
+      parallel_for(cell_bounds.size() - 1, threads, [&](std::size_t c) {
+        for (std::size_t k = begin + cell_bounds[c]; k < begin + cell_bounds[c + 1]; ++k) {
+          const auto idx = grid.cell_index(cells[k]);
+          std::array<const ExactPieces*, 3> uppers{};
+          for (int a = 0; a < 3; ++a)
+            if (idx[a] + 1 < grid.dims[a]) uppers[a] = pieces_of(cells[k] + stride[a]);
+          out[k] = combine(cells[k], *pieces_of(cells[k]), uppers);
+        }
+      });
+    }
+    return out;
+  }
 };
 
 ExactCells::ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const Buffer<mesh::CellTriangle>& candidates)
     : impl_(new Impl{grid, body, crossings, candidates, {1, grid.dims[0], grid.dims[0] * grid.dims[1]}}) {}
 ExactCells::~ExactCells() = default;
-CellValues ExactCells::compute(CellId cell) const { return impl_->compute(cell); }
+std::vector<CellValues> ExactCells::compute(const std::vector<CellId>& cells, Threads threads) const {
+  if (!std::is_sorted(cells.begin(), cells.end()) || std::adjacent_find(cells.begin(), cells.end()) != cells.end())
+    throw std::logic_error("ExactCells::compute: cells not in increasing order");
+  return impl_->compute(cells, threads);
+}
 
 std::size_t recompute_flagged(const Grid& grid, const Body& body, const mesh::Crossings& crossings, mesh::BodyCells& cells, Threads threads) {
   std::vector<std::size_t> flagged;
   for (std::size_t i = 0; i < cells.cells.size(); ++i)
     if (cells.cells[i].flagged && cells.cells[i].cut) flagged.push_back(i);
   if (flagged.empty()) return 0;
-  const ExactCells ex(grid, body, crossings, cells.candidates);
-  std::vector<CellValues> values(flagged.size());
-  parallel_for(flagged.size(), threads, [&](std::size_t k) { values[k] = ex.compute(cells.cells[flagged[k]].cell); });
+  std::vector<CellId> ids(flagged.size());
+  for (std::size_t k = 0; k < flagged.size(); ++k) ids[k] = cells.cells[flagged[k]].cell;
+  const std::vector<CellValues> values = ExactCells(grid, body, crossings, cells.candidates).compute(ids, threads);
   const std::array<std::int64_t, 3> stride{1, grid.dims[0], grid.dims[0] * grid.dims[1]};
   for (std::size_t k = 0; k < flagged.size(); ++k) {
     auto& c = cells.cells[flagged[k]];
@@ -205,13 +261,10 @@ void verify_exact(const Grid& grid, const Body& body, const mesh::Crossings& cro
   report.method = "exact";
   const ExactCells ex(grid, body, crossings, cells.candidates);
   std::vector<const mesh::CutCell*> cut;
+  std::vector<CellId> ids;
   for (const auto& c : cells.cells)
-    if (c.cut) cut.push_back(&c);
-  std::vector<CellValues> values(cut.size());
-  const auto bounds = chunk_bounds(cut.size(), 64);
-  parallel_for(bounds.size() - 1, threads, [&](std::size_t ch) {
-    for (std::size_t k = bounds[ch]; k < bounds[ch + 1]; ++k) values[k] = ex.compute(cut[k]->cell);
-  });
+    if (c.cut) cut.push_back(&c), ids.push_back(c.cell);
+  const std::vector<CellValues> values = ex.compute(ids, threads);
   for (std::size_t k = 0; k < cut.size(); ++k) {
     const auto& c = *cut[k];
     ++report.cells;

@@ -3,6 +3,8 @@
 #include "checks.hpp"
 #include "shapes.hpp"
 
+#include <cutcell/exact.hpp>
+
 namespace cutcell::test {
 namespace {
 
@@ -131,6 +133,32 @@ TEST(Exact, SliverCellsAreFlaggedAndRecomputed) {
   const auto fast = mesh_bodies({make_body(plate)}, s, silent());
   EXPECT_EQ(fast.recomputed, 0u);
   EXPECT_GT(std::abs(fast.fraction_volume - fast.mesh_volume), std::abs(r.fraction_volume - r.mesh_volume));
+}
+
+// The exact path clips each cell a window of cells needs once and hands the pieces to the cell and
+// its lower neighbours: a batch of cells in two windows (over 4,096 cells) gets the values each
+// cell gets alone (whose pieces are only its own and its upper neighbours'), on any thread count.
+TEST(Exact, ABatchOfCellsGetsTheValuesEachCellGetsAlone) {
+  const auto m = transformed(torus({0, 0, 0}, 1.0, 0.35, 24, 48), rotation({1, 2, 0}, 0.4), {0.01, 0.02, 0.03});
+  MeshSettings s;
+  s.grid = cells_grid(100000);
+  const auto r = mesh_bodies({make_body(m)}, s, silent());
+  const auto crossings = mesh::compute_crossings(r.grid, r.bodies[0], 1);
+  std::vector<CellId> cut;
+  for (const auto& c : r.cells[0].cells)
+    if (c.cut) cut.push_back(c.cell);
+  ASSERT_GT(cut.size(), 4096u * 3 / 2) << cut.size();
+  const exact::ExactCells ex(r.grid, r.bodies[0], crossings, r.cells[0].candidates);
+  const auto batch = ex.compute(cut, 2);
+  ASSERT_EQ(batch.size(), cut.size());
+  const auto same = [](const exact::CellValues& a, const exact::CellValues& b) { return a.vf == b.vf && a.af == b.af; };
+  const auto one_thread = ex.compute(cut, 1);
+  for (std::size_t k = 0; k < cut.size(); ++k) ASSERT_TRUE(same(batch[k], one_thread[k])) << "cell " << cut[k];
+  for (std::size_t k = 0; k < cut.size(); k += 37) {
+    const auto alone = ex.compute({cut[k]}, 1);
+    ASSERT_TRUE(same(batch[k], alone.front())) << "cell " << cut[k] << ": vf " << batch[k].vf << " alone " << alone.front().vf;
+  }
+  EXPECT_THROW(ex.compute({cut[1], cut[0]}, 1), std::logic_error);
 }
 
 }  // namespace
