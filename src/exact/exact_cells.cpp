@@ -67,32 +67,105 @@ struct ExactCells::Impl {
   const Buffer<mesh::CellTriangle>& candidates;
   std::array<std::int64_t, 3> stride;
 
+  // Room for one clip's exact numbers, reused from polygon to polygon: a rational assigned anew
+  // keeps its limbs, where one built for each step allocated them (a fifth of the exact path's
+  // time was malloc and free).
+  struct ClipRoom {
+    std::array<QVec, 3> corner;  // the candidate's corners
+    QVec normal;                 // its (p1 - p0) x (p2 - p0), once a line point needs it
+    bool has_normal = false;
+    std::vector<QVec> q;         // the polygon's points relative to the cell's low corner
+    QVec twice_area;
+    Q t1, t2, step;
+    mesh::ClippedPolygon poly, scratch;
+  };
+
+  // The exact point a clipped vertex stands for, from how it was made (never from its rounding),
+  // less `low`, into p.
+  static void exact_point_from(const mesh::ClipVertex& v, const QVec& low, ClipRoom& room, QVec& p) {
+    switch (v.kind) {
+      case mesh::ClipVertex::kCorner:
+        p = room.corner[v.index];
+        break;
+      case mesh::ClipVertex::kEdge: {
+        const QVec &p0 = room.corner[v.index], &p1 = room.corner[(v.index + 1) % 3];
+        const int a = v.axis1;
+        room.t1 = v.value1;
+        room.t1 -= p0[a];
+        room.t2 = p1[a] - p0[a];
+        room.step = room.t1 / room.t2;  // along the edge, to the plane
+        for (int k = 0; k < 3; ++k) {
+          if (k == a) continue;
+          p[k] = p1[k] - p0[k];
+          p[k] *= room.step;
+          p[k] += p0[k];
+        }
+        p[a] = v.value1;
+        break;
+      }
+      case mesh::ClipVertex::kLine: {
+        const QVec& p0 = room.corner[0];
+        if (!room.has_normal) {
+          const QVec e1 = qsub(room.corner[1], p0), e2 = qsub(room.corner[2], p0);
+          room.normal = qcross(e1, e2);
+          room.has_normal = true;
+        }
+        const QVec& n = room.normal;
+        const int a = v.axis1, b = v.axis2, c = 3 - a - b;
+        p[a] = v.value1;
+        p[b] = v.value2;
+        room.t1 = p[a] - p0[a];
+        room.t1 *= n[a];
+        room.t2 = p[b] - p0[b];
+        room.t2 *= n[b];
+        room.t1 += room.t2;
+        room.t1 /= n[c];
+        p[c] = p0[c] - room.t1;
+        break;
+      }
+    }
+    for (int k = 0; k < 3; ++k) p[k] -= low[k];
+  }
+
   ExactPieces clip(CellId id) const {
     ExactPieces out;
     const auto idx = grid.cell_index(id);
     const QVec low{Q(grid.plane[0][idx[0]]), Q(grid.plane[1][idx[1]]), Q(grid.plane[2][idx[2]])};
     auto [b, e] = std::equal_range(candidates.begin(), candidates.end(), mesh::CellTriangle{std::uint32_t(id), 0},
                                    [](const mesh::CellTriangle& x, const mesh::CellTriangle& y) { return x.cell < y.cell; });
-    mesh::ClippedPolygon poly, scratch;
+    ClipRoom room;
     for (auto it = b; it != e; ++it) {
       const auto t = mesh::TriangleView::of(body.mesh, it->triangle);
-      if (!mesh::clip_triangle_to_cell(grid, t, idx, poly, scratch)) continue;
-      std::vector<QVec> q;
-      for (const auto& v : poly.vertices) q.push_back(qsub(exact_point(t, v), low));
-      QVec s{0, 0, 0};
-      const std::size_t n = q.size();
+      if (!mesh::clip_triangle_to_cell(grid, t, idx, room.poly, room.scratch)) continue;
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) room.corner[c][k] = (*t.corner[c])[k];
+      room.has_normal = false;
+      const std::size_t n = room.poly.vertices.size();
+      if (room.q.size() < n) room.q.resize(n);
+      for (std::size_t k = 0; k < n; ++k) exact_point_from(room.poly.vertices[k], low, room, room.q[k]);
+      QVec& s = room.twice_area;
+      for (auto& x : s) x = 0;
       for (std::size_t k = 0; k < n; ++k) {
-        const QVec& q0 = q[k];
-        const QVec& q1 = q[(k + 1) % n];
-        const QVec c = qcross(q0, q1);
-        for (int a = 0; a < 3; ++a) s[a] += c[a] / 2;
-        const auto& sup = poly.supports[k];
-        if (sup.plane_axis >= 0 && sup.value == grid.plane[sup.plane_axis][idx[sup.plane_axis]]) {
-          const int a = sup.plane_axis, u = next_axis(a), v = next_axis(u);
-          out.green[a] += q0[u] * q1[v] - q0[v] * q1[u];
+        const QVec& q0 = room.q[k];
+        const QVec& q1 = room.q[k + 1 == n ? 0 : k + 1];
+        const auto& sup = room.poly.supports[k];
+        const int on_low_plane = sup.plane_axis >= 0 && sup.value == grid.plane[sup.plane_axis][idx[sup.plane_axis]] ? sup.plane_axis : -1;
+        for (int a = 0; a < 3; ++a) {
+          const int u = next_axis(a), v = next_axis(u);
+          room.t1 = q0[u] * q1[v];
+          room.t2 = q0[v] * q1[u];
+          room.t1 -= room.t2;  // (q0 x q1)[a]
+          s[a] += room.t1;
+          if (a == on_low_plane) out.green[a] += room.t1;  // Green's term of an edge on the low plane a
         }
       }
-      const Q pS = q[0][0] * s[0] + q[0][1] * s[1] + q[0][2] * s[2];
+      for (auto& x : s) mpq_div_2exp(x.get_mpq_t(), x.get_mpq_t(), 1);  // the vector area
+      const QVec& q0 = room.q[0];
+      Q pS = q0[0] * s[0];
+      room.t1 = q0[1] * s[1];
+      pS += room.t1;
+      room.t1 = q0[2] * s[2];
+      pS += room.t1;
       int wall_axis = -1;
       for (int a = 0; a < 3 && wall_axis < 0; ++a)
         if ((*t.corner[0])[a] == grid.plane[a][idx[a]] && (*t.corner[1])[a] == grid.plane[a][idx[a]] &&
