@@ -14,41 +14,11 @@ namespace {
 using Q = mpq_class;
 using QVec = std::array<Q, 3>;
 
-QVec exact(const Vec3& v) { return {Q(v[0]), Q(v[1]), Q(v[2])}; }
-
 QVec qcross(const QVec& p, const QVec& q) {
   return {p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]};
 }
 
 QVec qsub(const QVec& p, const QVec& q) { return {p[0] - q[0], p[1] - q[1], p[2] - q[2]}; }
-
-// The exact point a clipped vertex stands for, from how it was made (never from its rounding).
-QVec exact_point(const mesh::TriangleView& t, const mesh::ClipVertex& v) {
-  switch (v.kind) {
-    case mesh::ClipVertex::kCorner:
-      return exact(*t.corner[v.index]);
-    case mesh::ClipVertex::kEdge: {
-      const QVec p0 = exact(*t.corner[v.index]), p1 = exact(*t.corner[(v.index + 1) % 3]);
-      const int a = v.axis1;
-      const Q s = (Q(v.value1) - p0[a]) / (p1[a] - p0[a]);
-      QVec p;
-      for (int k = 0; k < 3; ++k) p[k] = p0[k] + s * (p1[k] - p0[k]);
-      p[a] = v.value1;
-      return p;
-    }
-    case mesh::ClipVertex::kLine: {
-      const QVec p0 = exact(*t.corner[0]), p1 = exact(*t.corner[1]), p2 = exact(*t.corner[2]);
-      const QVec n = qcross(qsub(p1, p0), qsub(p2, p0));
-      const int a = v.axis1, b = v.axis2, c = 3 - a - b;
-      QVec p;
-      p[a] = v.value1;
-      p[b] = v.value2;
-      p[c] = p0[c] - (n[a] * (p[a] - p0[a]) + n[b] * (p[b] - p0[b])) / n[c];
-      return p;
-    }
-  }
-  return {};
-}
 
 // What one cell's own pieces contribute, exactly.
 struct ExactPieces {
@@ -80,9 +50,16 @@ struct ExactCells::Impl {
     mesh::ClippedPolygon poly, scratch;
   };
 
-  // The exact point a clipped vertex stands for, from how it was made (never from its rounding),
-  // less `low`, into p.
-  static void exact_point_from(const mesh::ClipVertex& v, const QVec& low, ClipRoom& room, QVec& p) {
+  // A candidate's corners into the room, for exact_point.
+  static void load_triangle(const mesh::TriangleView& t, ClipRoom& room) {
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) room.corner[c][k] = (*t.corner[c])[k];
+    room.has_normal = false;
+  }
+
+  // The exact point a clipped vertex of the loaded triangle stands for, from how it was made (never
+  // from its rounding), into p.
+  static void exact_point(const mesh::ClipVertex& v, ClipRoom& room, QVec& p) {
     switch (v.kind) {
       case mesh::ClipVertex::kCorner:
         p = room.corner[v.index];
@@ -124,7 +101,6 @@ struct ExactCells::Impl {
         break;
       }
     }
-    for (int k = 0; k < 3; ++k) p[k] -= low[k];
   }
 
   ExactPieces clip(CellId id) const {
@@ -137,12 +113,13 @@ struct ExactCells::Impl {
     for (auto it = b; it != e; ++it) {
       const auto t = mesh::TriangleView::of(body.mesh, it->triangle);
       if (!mesh::clip_triangle_to_cell(grid, t, idx, room.poly, room.scratch)) continue;
-      for (int c = 0; c < 3; ++c)
-        for (int k = 0; k < 3; ++k) room.corner[c][k] = (*t.corner[c])[k];
-      room.has_normal = false;
+      load_triangle(t, room);
       const std::size_t n = room.poly.vertices.size();
       if (room.q.size() < n) room.q.resize(n);
-      for (std::size_t k = 0; k < n; ++k) exact_point_from(room.poly.vertices[k], low, room, room.q[k]);
+      for (std::size_t k = 0; k < n; ++k) {
+        exact_point(room.poly.vertices[k], room, room.q[k]);
+        for (int a = 0; a < 3; ++a) room.q[k][a] -= low[a];
+      }
       QVec& s = room.twice_area;
       for (auto& x : s) x = 0;
       for (std::size_t k = 0; k < n; ++k) {
@@ -191,15 +168,18 @@ struct ExactCells::Impl {
     const Q lo(grid.plane[d][interval]), h = Q(grid.plane[d][interval + 1]) - lo;
     Q length = it->winding_before ? h : Q(0);
     const int u = next_axis(d), v = next_axis(u);
+    ClipRoom room;
+    QVec p;
     for (; it != e && it->interval == interval; ++it) {
-      const auto t = mesh::TriangleView::of(body.mesh, it->triangle);
+      load_triangle(mesh::TriangleView::of(body.mesh, it->triangle), room);
       mesh::ClipVertex lv;
       lv.kind = mesh::ClipVertex::kLine;
       int a = u, bb = v;
       double A = grid.plane[u][n1], B = grid.plane[v][n2];
       if (bb < a) std::swap(a, bb), std::swap(A, B);
       lv.axis1 = std::int8_t(a), lv.axis2 = std::int8_t(bb), lv.value1 = A, lv.value2 = B;
-      const Q tc = exact_point(t, lv)[d];
+      exact_point(lv, room, p);
+      const Q& tc = p[d];
       length += it->sign * (h - (tc - lo));
     }
     return length;
