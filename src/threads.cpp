@@ -1,27 +1,63 @@
 #include <cutcell/threads.hpp>
 
+#include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <system_error>
 #include <thread>
 
 namespace cutcell {
+namespace {
 
-// The helpers of one run() still working; the caller waits for none.
+// How long a thread that waits for work (a helper between tasks) or for the rest of a batch (the
+// caller) checks for it before it sleeps. A sleeping thread was woken 10-50 us after the notify
+// on this virtual machine when it was quiet (3-12 ms at times with a build beside it), and the
+// caller woke 2-90 us after its last helper finished: about 1 ms a run over the 18 fork-joins of a
+// mesh at 129,500 cells. Most gaps between a helper's tasks are shorter than this (6-300 us; the
+// rest 0.5-9 ms). A/B (11-25 rounds, 2 threads): ASM -0.09 to -0.12 ms a step at 129,500 cells
+// (2.1 ms), -0.26 at 3.5 million (15.7 ms); mesh sections -0.13 ms, whole runs within the noise.
+constexpr auto kSpin = std::chrono::microseconds(300);
+
+void relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+// Whether ready() became true within kSpin.
+template <class Ready>
+bool spin_until(Ready&& ready) {
+  const auto until = std::chrono::steady_clock::now() + kSpin;
+  for (unsigned k = 1;; ++k) {
+    if (ready()) return true;
+    if (k % 64 == 0 && std::chrono::steady_clock::now() >= until) return false;
+    relax();
+  }
+}
+
+}  // namespace
+
+// The helpers of one run() still working; the caller waits for none. Changed under the pool's
+// mutex, read without it while the caller spins.
 struct ThreadPool::Batch {
-  std::size_t working = 0;
+  std::atomic<std::size_t> working = 0;
   std::condition_variable done;
 };
 
 struct ThreadPool::Worker {
-  const std::function<void()>* task = nullptr;  // the caller's, alive until its batch is done
+  // The caller's, alive until its batch is done. Set and cleared under the mutex (with `batch`
+  // first), read without it while the worker spins.
+  std::atomic<const std::function<void()>*> task = nullptr;
   Batch* batch = nullptr;
   std::condition_variable wake;
   std::jthread thread;
 };
 
-ThreadPool::ThreadPool() = default;
+ThreadPool::ThreadPool() : cores_(std::max(1U, std::thread::hardware_concurrency())) {}
 
-ThreadPool::ThreadPool(std::size_t helpers) {
+ThreadPool::ThreadPool(std::size_t helpers) : ThreadPool() {
   std::lock_guard lock(mutex_);
   try {
     for (std::size_t h = 0; h < helpers; ++h) start_worker();
@@ -59,14 +95,20 @@ std::size_t ThreadPool::size() const {
 void ThreadPool::serve(Worker& w) {
   std::unique_lock lock(mutex_);
   for (;;) {
+    if (busy_ + 1 < cores_) {  // a core to spare besides the busy helpers and a caller
+      lock.unlock();
+      spin_until([&] { return w.task.load(std::memory_order_relaxed) != nullptr || stopping_.load(std::memory_order_relaxed); });
+      lock.lock();
+    }
     w.wake.wait(lock, [&] { return w.task != nullptr || stopping_; });
     if (!w.task) return;  // stopping, and run() hands out no task then
-    const std::function<void()>& task = *w.task;
+    const std::function<void()>& task = *w.task.load();
     lock.unlock();
     task();
     lock.lock();
     Batch& batch = *w.batch;
     w.task = nullptr, w.batch = nullptr;
+    --busy_;
     idle_.push_back(&w);
     // Under the lock: the caller cannot see the count reach zero (and end the batch's life) before
     // this notification is made.
@@ -82,12 +124,15 @@ void ThreadPool::run(std::size_t helpers, const std::function<void()>& helper, c
       if (idle_.empty()) start_worker();
       Worker& w = *idle_.back();
       idle_.pop_back();
-      w.task = &helper, w.batch = &batch;
-      ++batch.working;
+      w.batch = &batch, w.task = &helper;
+      ++batch.working, ++busy_;
       w.wake.notify_one();
     }
   }
   main();
+  if (helpers > 0 && busy_ < cores_) spin_until([&] { return batch.working.load(std::memory_order_relaxed) == 0; });
+  // Under the lock even when the count is seen at zero: the last helper notifies under it, so the
+  // batch outlives that call.
   std::unique_lock lock(mutex_);
   batch.done.wait(lock, [&] { return batch.working == 0; });
 }

@@ -3,6 +3,7 @@
 // whole command (read, mesh, write; or every step of `cutcell asm`), so that the 17-21 fork-joins
 // of a run reuse threads whose stacks and malloc caches are already in memory instead of starting
 // new ones (first touches of memory are most of a small run's cost on this machine).
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <functional>
@@ -44,7 +45,12 @@ class ThreadPool {
   mutable std::mutex mutex_;
   std::vector<std::unique_ptr<Worker>> workers_;
   std::vector<Worker*> idle_;
-  bool stopping_ = false;
+  std::atomic<bool> stopping_ = false;  // set under mutex_; read without it while spinning
+  // Waits spin first (see threads.cpp) only while the busy helpers and a caller leave a core free:
+  // not where more threads work than there are cores (the union's corefinements beside the
+  // self-intersection tests), whose work a spinning thread would hold up.
+  const unsigned cores_;
+  std::atomic<unsigned> busy_ = 0;  // helpers with a task; changed under mutex_
 };
 
 // A count of threads (this one included, at least 1) and, where there is one, the pool the others

@@ -65,6 +65,22 @@ int main() {
     std::fprintf(stderr, "thread_pool_stress: claims' loops %ld %ld, steps beside %ld\n", claimed[0], claimed[1], beside_steps);
     return 1;
   }
+  // Helpers started with the pool, then loops back to back: each task handed to a helper that is
+  // still spinning after its last, and the caller spinning for its helpers' ends.
+  {
+    ThreadPool ready(2);
+    std::vector<long> w(64, 0);
+    for (int round = 0; round < 2000; ++round) parallel_for(w.size(), Threads(3, ready), [&](std::size_t k) { w[k] += 1; });
+    for (std::size_t k = 0; k < w.size(); ++k)
+      if (w[k] != 2000) {
+        std::fprintf(stderr, "thread_pool_stress: w[%zu] = %ld after back-to-back loops, want 2000\n", k, w[k]);
+        return 1;
+      }
+    if (ready.size() != 2) {
+      std::fprintf(stderr, "thread_pool_stress: %zu threads in a pool started with 2, want 2\n", ready.size());
+      return 1;
+    }
+  }
   std::puts("thread_pool_stress: passed");
   return 0;
 }
