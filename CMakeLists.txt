@@ -18,10 +18,28 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+# The cutcell command is linked statically (glibc, libstdc++, GMP, MPFR, Boost): a run starts the
+# process twice (src/cli/large_pages.cpp), and the dynamic loader took about 2 ms each time; GMP's
+# calls (the union's and the exact path's rationals) go through no PLT. A/B in one loop (15
+# rounds, 129,500 cells, wall of the whole command): pulley 78.7 -> 72.6 ms, turbine 53.8 -> 48.5,
+# the casting set 187.6 -> 173.5 (its union -11 ms). The libraries are then found as archives for
+# every target (the tests link them too, against a shared glibc). Off for the sanitizer builds.
+option(CUTCELL_STATIC_CLI "Link the cutcell command statically" ON)
+if(CMAKE_EXE_LINKER_FLAGS MATCHES "sanitize")
+  set(CUTCELL_STATIC_CLI OFF)
+endif()
+if(CUTCELL_STATIC_CLI)
+  set(Boost_USE_STATIC_LIBS ON)
+  set(cutcell_library_suffixes ${CMAKE_FIND_LIBRARY_SUFFIXES})
+  set(CMAKE_FIND_LIBRARY_SUFFIXES .a)
+endif()
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(CGAL 5.5 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GMP REQUIRED IMPORTED_TARGET gmp gmpxx)
+if(CUTCELL_STATIC_CLI)
+  set(CMAKE_FIND_LIBRARY_SUFFIXES ${cutcell_library_suffixes})
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # CGAL's own precondition checks stay on in Debug; in Release they cost a lot in the union/validation.
@@ -80,6 +98,9 @@ target_link_libraries(cutcell_lib PUBLIC PkgConfig::GMP CGAL::CGAL)
 add_executable(cutcell src/cli/main.cpp src/cli/mesh_command.cpp src/cli/post_commands.cpp src/cli/large_pages.cpp)
 target_include_directories(cutcell PRIVATE src)
 target_link_libraries(cutcell PRIVATE cutcell_lib Boost::program_options)
+if(CUTCELL_STATIC_CLI)
+  target_link_options(cutcell PRIVATE -static)
+endif()
 
 # Our own switch: CGAL's package configuration sets BUILD_TESTING off in the cache.
 option(CUTCELL_TESTS "Build the test suite" ON)
