@@ -275,7 +275,7 @@ struct ExactCells::Impl {
 };
 
 ExactCells::ExactCells(const Grid& grid, const Body& body, const mesh::Crossings& crossings, const Buffer<mesh::CellTriangle>& candidates)
-    : impl_(new Impl{grid, body, crossings, candidates, {1, grid.dims[0], grid.dims[0] * grid.dims[1]}}) {}
+    : impl_(std::make_unique<Impl>(grid, body, crossings, candidates, std::array<std::int64_t, 3>{1, grid.dims[0], grid.dims[0] * grid.dims[1]})) {}
 ExactCells::~ExactCells() = default;
 std::vector<CellValues> ExactCells::compute(const std::vector<CellId>& cells, Threads threads) const {
   if (!std::is_sorted(cells.begin(), cells.end()) || std::adjacent_find(cells.begin(), cells.end()) != cells.end())
