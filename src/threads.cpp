@@ -1,6 +1,6 @@
+#include <cutcell/parallel.hpp>
 #include <cutcell/threads.hpp>
 
-#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <system_error>
@@ -55,7 +55,7 @@ struct ThreadPool::Worker {
   std::jthread thread;
 };
 
-ThreadPool::ThreadPool() : cores_(std::max(1U, std::thread::hardware_concurrency())) {}
+ThreadPool::ThreadPool() : cores_(unsigned(resolve_threads(0))) {}
 
 ThreadPool::ThreadPool(std::size_t helpers) : ThreadPool() {
   std::lock_guard lock(mutex_);
