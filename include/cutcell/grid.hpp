@@ -30,11 +30,13 @@ struct Grid {
   // Largest i with plane[a][i] <= x (the perturbation puts a point on a plane on its + side);
   // -1 below the grid, dims[a] at or above its last plane. A guess from the spacing, corrected
   // against the plane table, which is what decides (a binary search was 4% of a run; the guess by
-  // a division was 14% of the candidate scan, so it multiplies: its last bit does not matter).
+  // a division was 14% of the candidate scan, so it multiplies: its last bit does not matter). The
+  // conversion truncates, which is floor for the guesses it takes (>= 0): std::floor without
+  // SSE4.1 (x86-64's baseline) is a dozen instructions, a fifth of the candidate scan.
   std::int64_t cell_of(int a, double x) const {
     const auto& p = plane[a];
     const auto last = std::int64_t(p.size()) - 1;
-    const double guess = std::floor((x - origin[a]) * inverse_spacing[a]);
+    const double guess = (x - origin[a]) * inverse_spacing[a];
     std::int64_t i = guess >= double(last) ? last : guess >= 0 ? std::int64_t(guess) : -1;  // NaN: -1
     while (i < last && p[std::size_t(i + 1)] <= x) ++i;
     while (i >= 0 && p[std::size_t(i)] > x) --i;
