@@ -52,8 +52,10 @@ void fan(const PolygonSoup& in, const std::string& source, Triangle&& triangle) 
 
 std::size_t fanned_triangles(const PolygonSoup& in) { return in.corners.size() - 2 * in.polygons(); }
 
-void check_corner_count(std::uint64_t n, const std::string& at, std::size_t face) {
-  if (n < 3) fail(ErrorKind::BadInput, at + ": face " + std::to_string(face) + " has " + std::to_string(n) + " corners (at least 3)");
+// `at()` names the place: built only for the message (a string a face was a tenth of reading an OFF file).
+template <class Where>
+void check_corner_count(std::uint64_t n, const Where& at, std::size_t face) {
+  if (n < 3) fail(ErrorKind::BadInput, at() + ": face " + std::to_string(face) + " has " + std::to_string(n) + " corners (at least 3)");
 }
 
 // ---- OFF ------------------------------------------------------------------------------------------
@@ -90,9 +92,12 @@ PolygonSoup parse_off(const std::string& bytes, const std::string& source) {
   for (std::uint64_t f = 0; f < nf; ++f) {
     Line l = lines.next_nonblank();
     const auto n = l.count("corner count");
-    check_corner_count(n, where(source, l.number_of_line()), f + 1);
-    if (n > l.tokens_left()) l.error("face " + std::to_string(f + 1) + " declares " + std::to_string(n) + " corners but the line has fewer");
-    for (std::uint64_t c = 0; c < n; ++c) soup.corners.push_back(l.count("vertex index"));
+    check_corner_count(n, [&] { return where(source, l.number_of_line()); }, f + 1);
+    for (std::uint64_t c = 0; c < n; ++c) {
+      // Checked as the corners come, not by counting the line's tokens first (a second pass).
+      if (l.at_end()) l.error("face " + std::to_string(f + 1) + " declares " + std::to_string(n) + " corners but the line has fewer");
+      soup.corners.push_back(l.count("vertex index"));
+    }
     soup.end_polygon(l.number_of_line());
   }
   return soup;
@@ -130,7 +135,7 @@ PolygonSoup parse_obj(const std::string& bytes, const std::string& source, const
       soup.points.push_back({l.number(), l.number(), l.number()});  // a w or a colour may follow
     } else if (keyword == "f") {
       const auto n = l.tokens_left();
-      check_corner_count(n, where(source, l.number_of_line()), soup.polygons() + 1);
+      check_corner_count(n, [&] { return where(source, l.number_of_line()); }, soup.polygons() + 1);
       for (std::size_t c = 0; c < n; ++c) soup.corners.push_back(obj_corner(l, soup.points.size()));
       soup.end_polygon(l.number_of_line());
     } else if (!is_ignored_obj_statement(keyword)) {
@@ -350,7 +355,7 @@ void read_faces(PlyValues& in, const PlyElement& e, PolygonSoup& soup, const std
         continue;
       }
       const auto n = in.index(prop.count_type, "list count");
-      if (i == iv) check_corner_count(n, in.position(), soup.polygons() + 1);
+      if (i == iv) check_corner_count(n, [&] { return in.position(); }, soup.polygons() + 1);
       // Each entry takes a byte or more: a count the body cannot hold is refused before the loop.
       if (n > in.bytes_left()) fail(ErrorKind::BadInput, in.position() + ": list of " + std::to_string(n) + " entries runs past the end of the file");
       for (std::uint64_t c = 0; c < n; ++c) {
