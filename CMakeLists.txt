@@ -42,6 +42,13 @@ if(CUTCELL_STATIC_CLI)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Every function starts on a cache line (GCC's default: 16 bytes), so that where a hot loop lies
+# against the cache lines and the decoder's windows no longer depends on the size of unrelated
+# code before it in the static command: a change to the OBJ/OFF readers (160 bytes less code)
+# moved the self-intersection test's functions by 160 bytes and slowed the pulley's validation
+# from 17 to 22 ms (15 of 15 rounds); aligned, both layouts validate in 17 ms. Aligning loops to 32
+# bytes on top gained nothing (A/B, 15 rounds, three models).
+add_compile_options(-falign-functions=64)
 # CGAL's own precondition checks stay on in Debug; in Release they cost a lot in the union/validation.
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 
