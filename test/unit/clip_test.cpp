@@ -14,6 +14,9 @@
 namespace cutcell {
 namespace {
 
+// The clip stage gives each triangle room for most_clipped_corners points in every cell: the
+// bound must hold for every cell the clip gives a polygon in, with corners on planes, and be
+// reached (a bound of nine everywhere would hold too, and cost the memory it is there to save).
 TEST(Clip, NoTriangleGetsMoreCornersInACellThanItsBound) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> unit(0, 1);

@@ -54,9 +54,6 @@ TEST(Grid, CellOfAgreesWithTheSearchOfThePlaneTable) {
   }
 }
 
-// The clip stage gives each triangle room for most_clipped_corners points in every cell: the
-// bound must hold for every cell the clip gives a polygon in, with corners on planes, and be
-// reached (a bound of nine everywhere would hold too, and cost the memory it is there to save).
 TEST(Grid, BadRequestsAreUsageErrors) {
   GridRequest r;
   EXPECT_THROW(make_grid(r, {0, 0, 0}, {1, 1, 1}), Error);
