@@ -107,6 +107,10 @@ target_include_directories(cutcell PRIVATE src)
 target_link_libraries(cutcell PRIVATE cutcell_lib Boost::program_options)
 if(CUTCELL_STATIC_CLI)
   target_link_options(cutcell PRIVATE -static)
+  # CGAL's lazy exact values are taken through std::call_once; src/cli/once.cpp says why its
+  # pthread_once replaces glibc's in the command.
+  target_sources(cutcell PRIVATE src/cli/once.cpp)
+  target_link_options(cutcell PRIVATE -Wl,--wrap=pthread_once)
 endif()
 
 # Our own switch: CGAL's package configuration sets BUILD_TESTING off in the cache.

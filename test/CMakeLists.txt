@@ -11,6 +11,8 @@ add_executable(unit_tests
   unit/exact_test.cpp
   unit/atomic_file_test.cpp
   unit/box_grid_test.cpp
+  unit/once_test.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/once.cpp
 )
 target_include_directories(unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(unit_tests PRIVATE cutcell_lib GTest::gtest_main)
