@@ -1,6 +1,7 @@
 // pthread_once for the static cutcell command (linked with -Wl,--wrap=pthread_once, see
-// CMakeLists.txt), under std::call_once: CGAL's lazy exact numbers and points (the union's
-// corefinement, the exact path) take their exact value through std::call_once, once per object.
+// CMakeLists.txt), under std::call_once: CGAL's lazy exact numbers and points (Epeck: the union's
+// corefinement and rounding, the Nef oracle of --verify nef) take their exact value through
+// std::call_once, once per object.
 // glibc's pthread_once ends every first call with a FUTEX_WAKE system call whether or not a thread
 // waits, about 1.4 us on this virtual machine; this one wakes only where a thread waits
 // (std::atomic's notify_all keeps a count of the waiters). Only libstdc++'s code and ours call

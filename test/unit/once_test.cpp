@@ -52,6 +52,7 @@ void throw_the_first_time() {
 
 // As std::call_once: an init that throws leaves the control to the next caller.
 TEST(Once, AnInitThatThrowsLeavesTheControlToTheNextCall) {
+  throwing_calls = 0;  // --gtest_repeat runs this again
   pthread_once_t control = PTHREAD_ONCE_INIT;
   EXPECT_THROW(__wrap_pthread_once(&control, throw_the_first_time), std::runtime_error);
   EXPECT_EQ(__wrap_pthread_once(&control, throw_the_first_time), 0);
